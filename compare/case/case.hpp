@@ -1,0 +1,86 @@
+// The case as a user describes it: one TOML file drives both the DEM and the continuum side.
+// Every quantity is in the paper's dimensionless units (mean diameter d, grain areal density rho,
+// gravity g); docs/cases.md documents each key with its unit, default and range.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+
+namespace silo {
+
+struct SiloSpec {
+  double width = 40.0;        // W [d]
+  double orifice = 14.0;      // D [d]; 0 closes the silo (static Janssen column)
+  double fill_height = 50.0;  // H [d]
+};
+
+struct GrainSpec {
+  double polydispersity = 0.1;  // p: diameters uniform in [1-p, 1+p] [d]
+  std::int64_t count = 0;       // N; 0 = derived from fill_height at the paper's packing
+};
+
+struct ContactSpec {
+  double stiffness = 1e6;               // k_n [m g / d], m the mean grain mass
+  double restitution = 0.9;             // e_p between grains
+  double friction = 0.4;                // mu_p between grains
+  double wall_restitution = 0.9;        // e_w grain-wall
+  double wall_friction = 0.4;           // mu_w grain-wall
+  double tangential_damping_ratio = 1;  // eta_t / eta_n
+  bool clip_attraction = true;          // F_n >= 0 (no cohesion)
+};
+
+struct DemSpec {
+  double dt = 1e-4;               // time step [sqrt(d/g)]
+  std::int64_t runs = 1;          // independent runs in the ensemble
+  std::int64_t seed = 1;          // base seed; run r uses a seed derived from (seed, r)
+  double settle_time = 40.0;      // longest settling with the orifice closed [sqrt(d/g)]
+  double settle_energy = 1e-4;    // settled when kinetic energy per grain < this [m g d]
+  double transient_time = 20.0;   // discharge before measuring [sqrt(d/g)]
+  double average_time = 80.0;     // steady window that is measured [sqrt(d/g)]
+  double sample_interval = 0.5;   // time between samples of the flow and fields [sqrt(d/g)]
+  double block_time = 5.0;        // block length for block-averaged standard errors [sqrt(d/g)]
+  double skin = 0.3;              // Verlet-list skin [d]
+  double checkpoint_interval = 0; // wall-clock seconds between checkpoints; 0 = only on signal
+};
+
+struct CoarseGrainingSpec {
+  double width = 1.0;  // w: side of the Heaviside (square) cells [d]
+  double critical_gradient = 0.01;  // |dv_y/dy| that defines the transition point [sqrt(g/d)]
+};
+
+struct RheologySpec {
+  double mu_s = 0.32;
+  double mu_2 = 0.60;
+  double I0 = 0.40;
+  double eta_min = 1.0;    // [rho d sqrt(g d)]
+  double eta_max = 1e4;    // [rho d sqrt(g d)]
+  double p_min = 1e-3;     // pressure floor used in mu(I) [rho g d]
+  std::string regularisation = "clamp";  // "clamp" or "barker_gray" (partial, Barker & Gray 2017)
+  double barker_gray_alpha = 1.9;
+};
+
+struct ContinuumSpec {
+  double cell_size = 0.5;         // [d]
+  std::string wall = "friction";  // "no_slip" or "friction" (Coulomb, mu_w from [contact])
+  double bulk_density = 0;        // rho_b / rho; 0 = the DEM's phi0 (bulk packing fraction 0.84)
+  double steady_tolerance = 1e-3; // relative change of the flow rate per unit time at steady state
+  double t_max = 60.0;            // longest integration [sqrt(d/g)]
+  double cfl = 0.5;               // advective Courant number of the time step
+};
+
+struct Case {
+  std::string name;         // from [case] name, default the file's stem
+  std::string description;  // [case] description
+  std::string source_path;  // the file it was read from
+  SiloSpec silo;
+  GrainSpec grains;
+  ContactSpec contact;
+  DemSpec dem;
+  CoarseGrainingSpec coarse_graining;
+  RheologySpec rheology;
+  ContinuumSpec continuum;
+  std::map<std::string, std::string> petsc_options;  // [continuum.petsc]: option -> value
+};
+
+}  // namespace silo

@@ -1,0 +1,47 @@
+// Reading, validating and writing case files (TOML). Unknown keys, wrong types and out-of-range
+// values are errors that name the file, the key and the allowed range (the CLI exits with code 2).
+#pragma once
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "compare/case/case.hpp"
+
+namespace silo {
+
+// An invalid user input. what() is the whole message: "FILE: key 'section.key': reason".
+class CaseError : public std::runtime_error {
+ public:
+  CaseError(const std::string& file, const std::string& key, const std::string& reason);
+  const std::string& file() const { return file_; }
+  const std::string& key() const { return key_; }
+
+ private:
+  std::string file_, key_;
+};
+
+// One documented key of the case schema.
+struct CaseKeyInfo {
+  std::string section, key, type, unit, default_value, range, description;
+};
+
+// Parses FILE, applies each "section.key=value" override (value in TOML syntax; bare words are
+// taken as strings) and validates every key and range. Throws CaseError.
+Case load_case(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
+
+// Same, from TOML text (tests); `origin` names the input in error messages.
+Case parse_case(const std::string& toml_text, const std::string& origin,
+                const std::vector<std::string>& overrides = {});
+
+// The case as run, every key with its value (defaults included), as TOML text and as JSON.
+std::string case_to_toml(const Case& c);
+nlohmann::json case_to_json(const Case& c);
+
+// Every key of the schema, for docs/cases.md and `siloflow check --keys`.
+const std::vector<CaseKeyInfo>& case_schema();
+
+}  // namespace silo

@@ -1,0 +1,260 @@
+#include "continuum/continuum_run.hpp"
+
+#include <cmath>
+#include <limits>
+#include <ostream>
+#include <stdexcept>
+#include <string>
+
+#include <petscsys.h>
+
+#include "compare/case/case_file.hpp"
+#include "compare/fields/derived_fields.hpp"
+#include "compare/fields/field_io.hpp"
+#include "compare/fields/transition_point.hpp"
+#include "compare/io/atomic_file.hpp"
+#include "continuum/solver.hpp"
+
+namespace silo::continuum {
+
+namespace {
+
+constexpr double kDefaultBulkDensity = 0.84;  // the DEM's bulk packing fraction phi0
+constexpr double kSteadyWindow = 1.0;         // [sqrt(d/g)], window of the steadiness measure
+constexpr double kDivTolerance = 1e-6;        // max |div u| h / max |u| at convergence
+constexpr double kBaseMargin = 3.0;           // [d], excluded next to the orifice edges and walls
+
+double bulk_density(const Case& c) {
+  return c.continuum.bulk_density > 0 ? c.continuum.bulk_density : kDefaultBulkDensity;
+}
+
+// n = a / h when that is an integer to 1e-9, else -1.
+long cells_along(double a, double h) {
+  const double n = a / h;
+  const double r = std::round(n);
+  return std::abs(n - r) <= 1e-9 * std::max(1.0, r) ? static_cast<long>(r) : -1;
+}
+
+double nan() { return std::numeric_limits<double>::quiet_NaN(); }
+
+// json number, or null for NaN / infinity.
+nlohmann::json num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+
+}  // namespace
+
+PetscSession::PetscSession(int* argc, char*** argv) {
+  PetscBool initialised = PETSC_FALSE;
+  if (PetscInitialized(&initialised) != 0) throw std::runtime_error("PetscInitialized failed");
+  if (initialised) return;
+  if (PetscInitialize(argc, argv, nullptr, nullptr) != 0) throw std::runtime_error("PetscInitialize failed");
+  owner_ = true;
+}
+
+PetscSession::~PetscSession() {
+  if (owner_) (void)PetscFinalize();
+}
+
+void validate(const Case& c) {
+  const std::string& f = c.source_path;
+  const ContinuumSpec& s = c.continuum;
+  const RheologySpec& r = c.rheology;
+  const double h = s.cell_size;
+  if (!(h > 0)) throw CaseError(f, "continuum.cell_size", "must be > 0");
+  if (cells_along(c.silo.width, h) < 2)
+    throw CaseError(f, "continuum.cell_size", "must divide silo.width into at least 2 cells");
+  if (cells_along(c.silo.fill_height, h) < 2)
+    throw CaseError(f, "continuum.cell_size", "must divide silo.fill_height into at least 2 cells");
+  if (c.silo.orifice > 0 && cells_along(0.5 * c.silo.orifice, h) < 1)
+    throw CaseError(f, "continuum.cell_size",
+                    "must divide silo.orifice / 2 (the orifice edges lie on cell faces)");
+  if (c.silo.orifice >= c.silo.width) throw CaseError(f, "silo.orifice", "must be smaller than silo.width");
+  if (s.wall != "no_slip" && s.wall != "friction")
+    throw CaseError(f, "continuum.wall", "must be \"no_slip\" or \"friction\"");
+  if (s.wall == "friction" && !(c.contact.wall_friction >= 0))
+    throw CaseError(f, "contact.wall_friction", "must be >= 0 for continuum.wall = \"friction\"");
+  if (s.bulk_density < 0 || s.bulk_density > 1)
+    throw CaseError(f, "continuum.bulk_density", "must be in [0, 1] (0: the DEM's phi0 = 0.84)");
+  if (!(s.steady_tolerance > 0)) throw CaseError(f, "continuum.steady_tolerance", "must be > 0");
+  if (!(s.t_max > 2 * kSteadyWindow))
+    throw CaseError(f, "continuum.t_max", "must exceed 2 sqrt(d/g) (twice the steadiness window)");
+  if (!(s.cfl > 0 && s.cfl <= 1)) throw CaseError(f, "continuum.cfl", "must be in (0, 1]");
+  if (!(r.eta_min > 0)) throw CaseError(f, "rheology.eta_min", "must be > 0");
+  if (!(r.eta_max >= r.eta_min)) throw CaseError(f, "rheology.eta_max", "must be >= rheology.eta_min");
+  if (!(r.p_min >= 0)) throw CaseError(f, "rheology.p_min", "must be >= 0");
+  if (!(r.I0 > 0)) throw CaseError(f, "rheology.I0", "must be > 0");
+  if (!(r.mu_s >= 0)) throw CaseError(f, "rheology.mu_s", "must be >= 0");
+  if (!(r.mu_2 >= r.mu_s)) throw CaseError(f, "rheology.mu_2", "must be >= rheology.mu_s");
+  if (r.regularisation != "clamp" && r.regularisation != "barker_gray")
+    throw CaseError(f, "rheology.regularisation", "must be \"clamp\" or \"barker_gray\"");
+  if (r.regularisation == "barker_gray") {
+    if (!(r.barker_gray_alpha > 0)) throw CaseError(f, "rheology.barker_gray_alpha", "must be > 0");
+    try {
+      (void)make_rheology(r);
+    } catch (const std::invalid_argument& e) {
+      throw CaseError(f, "rheology.barker_gray_alpha", e.what());
+    }
+  }
+  const double w = c.coarse_graining.width;
+  if (!(w > 0) || cells_along(c.silo.width, w) < 1 || cells_along(c.silo.fill_height, w) < 1)
+    throw CaseError(f, "coarse_graining.width",
+                    "must divide silo.width and silo.fill_height (the continuum resamples onto that grid)");
+}
+
+ContinuumResult run(const Case& c, std::ostream& progress) {
+  validate(c);
+  SolverConfig cfg;
+  cfg.h = c.continuum.cell_size;
+  cfg.nx = static_cast<int>(cells_along(c.silo.width, cfg.h));
+  cfg.ny = static_cast<int>(cells_along(c.silo.fill_height, cfg.h));
+  cfg.x0 = -0.5 * c.silo.width;
+  cfg.y0 = 0;
+  cfg.orifice_half = 0.5 * c.silo.orifice;
+  cfg.wall = c.continuum.wall == "friction" ? WallLaw::friction : WallLaw::no_slip;
+  cfg.wall_friction = c.contact.wall_friction;
+  cfg.rho_b = bulk_density(c);
+  cfg.gx = 0;
+  cfg.gy = -1;
+  cfg.rheology = make_rheology(c.rheology);
+  cfg.cfl = c.continuum.cfl;
+  cfg.dt_max = c.continuum.cfl * cfg.h;  // a velocity scale of sqrt(g d) before the flow starts
+  cfg.t_max = c.continuum.t_max;
+  cfg.steady_tolerance = c.continuum.steady_tolerance;
+  cfg.steady_window = kSteadyWindow;
+  cfg.div_tolerance = kDivTolerance;
+
+  std::vector<std::pair<std::string, std::string>> opts(c.petsc_options.begin(), c.petsc_options.end());
+  const auto inserted = insert_petsc_options(opts);
+  SolverOutput o;
+  try {
+    o = solve(cfg, progress);
+  } catch (...) {
+    clear_petsc_options(inserted);
+    throw;
+  }
+  clear_petsc_options(inserted);
+
+  ContinuumResult res;
+  FieldSet& fs = res.solver_fields;
+  fs.grid.nx = static_cast<std::size_t>(o.nx);
+  fs.grid.ny = static_cast<std::size_t>(o.ny);
+  fs.grid.x0 = o.x0;
+  fs.grid.y0 = o.y0;
+  fs.grid.dx = fs.grid.dy = o.h;
+  auto put = [&](const std::string& name, const std::string& unit, const std::string& desc,
+                 const std::vector<double>& v) { fs.fields[name] = Field{unit, desc, v, {}}; };
+  put("vx", "sqrt(g d)", "x velocity (mean of the two MAC faces)", o.vx);
+  put("vy", "sqrt(g d)", "y velocity (mean of the two MAC faces)", o.vy);
+  put("pressure", "rho g d", "continuum pressure p (total, used in mu(I))", o.p);
+  put("sigma_xx", "rho g d", "stress xx, compressive positive: p - 2 eta D_xx", o.sigma_xx);
+  put("sigma_yy", "rho g d", "stress yy, compressive positive: p - 2 eta D_yy", o.sigma_yy);
+  put("sigma_xy", "rho g d", "stress xy, compressive positive: -2 eta D_xy", o.sigma_xy);
+  put("shear_rate", "sqrt(g/d)", "sqrt(2 D:D) from the MAC strain rates", o.shear_rate);
+  put("inertial_number", "1", "I = gammadot d / sqrt(p / rho)", o.inertial);
+  put("dvy_dy", "sqrt(g/d)", "d v_y / d y across the cell", o.dvy_dy);
+  put("eta", "rho d sqrt(g d)", "effective viscosity (regularised)", o.eta);
+
+  // Transition point and base stress on the solver grid.
+  const double D = c.silo.orifice, W = c.silo.width;
+  double y_t0 = nan(), sigma_t = nan();
+  if (D > 0) {
+    const TransitionPoint tp = find_transition_point(fs, D, c.coarse_graining.critical_gradient);
+    y_t0 = tp.y_t0;
+    sigma_t = std::isfinite(y_t0) ? sample_at_transition_axis(fs, "sigma_yy", tp) : nan();
+  }
+  // sigma_yy on the base: linear extrapolation of the first two cell rows to y = 0.
+  std::vector<double> bx, bs;
+  double bsum = 0;
+  int bn = 0;
+  for (std::size_t i = 0; i < fs.grid.nx; ++i) {
+    const double x = fs.grid.x_centre(i);
+    const double s0 = o.sigma_yy[fs.grid.index(i, 0)], s1 = o.sigma_yy[fs.grid.index(i, 1)];
+    const bool wall = std::abs(x) > 0.5 * D;
+    bx.push_back(x);
+    bs.push_back(wall ? 1.5 * s0 - 0.5 * s1 : nan());
+    if (wall && std::abs(x) >= 0.5 * D + kBaseMargin && std::abs(x) <= 0.5 * W - kBaseMargin) {
+      bsum += bs.back();
+      ++bn;
+    }
+  }
+  const double rho_b = cfg.rho_b;
+  nlohmann::json& s = res.summary;
+  s["mass_flow_rate"] = num(rho_b * o.q_out);
+  s["mass_flow_rate_unit"] = "rho g^1/2 d^3/2 (rho = grain areal density; bulk density times area flux)";
+  s["area_flux_out"] = num(o.q_out);
+  s["area_flux_in"] = num(o.q_in);
+  s["mass_flow_rate_steadiness"] = num(o.steadiness);
+  s["steadiness_definition"] = "|Q(t) - Q(t - 1)| / (1 * Q(t)) per sqrt(d/g) at the end";
+  s["y_t_axis"] = num(y_t0);
+  s["sigma_yy_base_mean"] = num(bn > 0 ? bsum / bn : nan());
+  s["sigma_yy_at_y_t_axis"] = num(sigma_t);
+  s["base_profile"] = {{"x", bx}, {"sigma_yy", nlohmann::json::array()}};
+  for (double v : bs) s["base_profile"]["sigma_yy"].push_back(num(v));
+  s["bulk_density"] = rho_b;
+  s["cells"] = o.nx * o.ny;
+  s["cells_x"] = o.nx;
+  s["cells_y"] = o.ny;
+  s["cell_size"] = o.h;
+  s["steps"] = o.steps;
+  s["t_end"] = o.t;
+  s["wall_seconds"] = o.wall_seconds;
+  s["converged"] = o.converged;
+  s["steady_tolerance"] = cfg.steady_tolerance;
+  s["residuals"] = {{"div_u_max_relative", num(o.div_max_rel)},
+                    {"du_dt_max_relative", num(o.du_dt_rel)},
+                    {"inflow_outflow_mismatch", num(o.q_out != 0 ? (o.q_in - o.q_out) / o.q_out : nan())},
+                    {"viscous_ksp_residual", num(o.visc_residual)},
+                    {"projection_ksp_residual", num(o.proj_residual)},
+                    {"viscous_ksp_iterations_total", o.visc_iterations},
+                    {"projection_ksp_iterations_total", o.proj_iterations}};
+  nlohmann::json so = nlohmann::json::object();
+  for (const auto& [k, v] : o.solver_options) so[k] = v;
+  s["solver_options"] = so;
+  s["petsc_options_database"] = o.options_database;
+  s["wall"] = c.continuum.wall;
+  s["rheology"] = {{"mu_s", cfg.rheology.mu_s},       {"mu_2", cfg.rheology.mu_2},
+                   {"I0", cfg.rheology.I0},           {"eta_min", cfg.rheology.eta_min},
+                   {"eta_max", cfg.rheology.eta_max}, {"p_min", cfg.rheology.p_min},
+                   {"regularisation", c.rheology.regularisation},
+                   {"barker_gray_I1", cfg.rheology.I1}, {"barker_gray_A", cfg.rheology.A}};
+  s["model"] = "incompressible mu(I) (Jop, Forterre & Pouliquen 2006; Lagree, Staron & Popinet 2011)";
+  return res;
+}
+
+void write_outputs(const ContinuumResult& result, const Case& c, const std::filesystem::path& out_dir) {
+  int rank = 0;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+  if (rank != 0) return;
+  const std::filesystem::path dir = out_dir / "continuum";
+  std::filesystem::create_directories(dir);
+  nlohmann::json attrs = result.summary;
+  attrs.erase("petsc_options_database");
+  attrs["case"] = case_to_json(c);
+
+  // The coarse-graining grid, and the DEM's definitions of the derived fields on it.
+  const double w = c.coarse_graining.width;
+  FieldGrid cg;
+  cg.nx = static_cast<std::size_t>(cells_along(c.silo.width, w));
+  cg.ny = static_cast<std::size_t>(cells_along(c.silo.fill_height, w));
+  cg.x0 = -0.5 * c.silo.width;
+  cg.y0 = 0;
+  cg.dx = cg.dy = w;
+  FieldSet coarse = resample_to_grid(result.solver_fields, cg);
+  add_derived_fields(coarse);
+
+  const auto& bp = result.summary.at("base_profile");
+  NamedTable base{"base_stress", {"x", "sigma_yy"}, {"d", "rho g d"}, {{}, {}}};
+  for (std::size_t k = 0; k < bp.at("x").size(); ++k) {
+    base.columns[0].push_back(bp.at("x")[k].get<double>());
+    const auto& v = bp.at("sigma_yy")[k];
+    base.columns[1].push_back(v.is_null() ? nan() : v.get<double>());
+  }
+  nlohmann::json cg_attrs = attrs;
+  cg_attrs["grid"] = "coarse-graining grid (conservative remap of the solver fields)";
+  write_fields_h5(dir / "fields.h5", coarse, cg_attrs, {base});
+  nlohmann::json sg_attrs = attrs;
+  sg_attrs["grid"] = "solver grid (cell-centred)";
+  write_fields_h5(dir / "solver_fields.h5", result.solver_fields, sg_attrs, {base});
+  write_file_atomically(dir / "summary.json", result.summary.dump(2) + "\n");
+}
+
+}  // namespace silo::continuum

@@ -1,0 +1,51 @@
+// Public API of the continuum side: the mu(I) silo of a Case, run to a steady state on PETSc and
+// SUNDIALS, with its summary and fields in the common FieldSet form. The numerics are documented in
+// docs/continuum-numerics.md; the CLI (`siloflow continuum CASE`) calls validate, run, write_outputs.
+#pragma once
+
+#include <filesystem>
+#include <iosfwd>
+
+#include <nlohmann/json.hpp>
+
+#include "compare/case/case.hpp"
+#include "compare/fields/field_set.hpp"
+
+namespace silo::continuum {
+
+// RAII PetscInitialize / PetscFinalize. Uses an MPI that is already initialised (and then leaves
+// it running); a session opened while PETSc is already initialised does nothing.
+class PetscSession {
+ public:
+  PetscSession(int* argc, char*** argv);
+  ~PetscSession();
+  PetscSession(const PetscSession&) = delete;
+  PetscSession& operator=(const PetscSession&) = delete;
+
+ private:
+  bool owner_ = false;
+};
+
+// Cross-field checks of the continuum keys (grid alignment with W, H, D/2 and the coarse-graining
+// width, regularisation limits). Throws silo::CaseError("file", "continuum.key", reason).
+void validate(const Case& c);
+
+struct ContinuumResult {
+  nlohmann::json summary;  // the keys of summary.json (see write_outputs)
+  FieldSet solver_fields;  // cell-centred on the solver grid
+};
+
+// Validates, then integrates from rest to the steady state (or t_max). Collective over
+// PETSC_COMM_WORLD; every rank returns the same result. Progress lines go to `progress` on rank 0.
+// Case::petsc_options go into the PETSc options database unless the command line set them.
+ContinuumResult run(const Case& c, std::ostream& progress);
+
+// Writes (rank 0 only, each file atomically) out_dir/continuum/summary.json,
+// out_dir/continuum/fields.h5 + fields.xmf (resampled onto the coarse-graining grid: cells of side
+// coarse_graining.width over [-W/2, W/2] x [0, H]) and out_dir/continuum/solver_fields.h5 + .xmf
+// (the solver grid). Summary keys: mass_flow_rate, mass_flow_rate_steadiness, y_t_axis,
+// sigma_yy_base_mean, sigma_yy_at_y_t_axis, bulk_density, cells, cell_size, steps, wall_seconds,
+// converged, residuals, solver_options, and more (docs/continuum-numerics.md).
+void write_outputs(const ContinuumResult& result, const Case& c, const std::filesystem::path& out_dir);
+
+}  // namespace silo::continuum

@@ -1,0 +1,53 @@
+// One run of the continuous-discharge experiment: fill, settle with the orifice closed until the
+// kinetic energy has decayed, open, let the transient pass, then measure over the steady window.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "compare/case/case.hpp"
+#include "compare/io/progress.hpp"
+#include "dem/silo_system.hpp"
+
+namespace silo::dem {
+
+struct RunResult {
+  std::int64_t run_index = 0;
+  std::uint64_t seed = 0;
+  std::int64_t n_particles = 0;
+  double phi0 = 0;                 // settled packing fraction in the interior (before opening)
+  double settled_height = 0;       // pile top after settling [d]
+  double settle_time_used = 0;     // [sqrt(d/g)]
+  bool settled = false;            // kinetic energy fell below settle_energy within settle_time
+  // Mean flow rate over the steady window [t1, t2] = mass through y = 0 / (t2 - t1), in
+  // rho g^1/2 d^3/2; standard error from the means of non-overlapping blocks of block_time.
+  double mass_flow_rate = 0, mass_flow_rate_stderr = 0;
+  double window_start = 0, window_end = 0;
+  std::vector<double> block_rates;
+  double drift_z = 0;              // (second-half mean - first-half mean) / combined stderr
+  std::vector<double> sample_time, sample_outflow_rate;  // per sample interval
+  std::int64_t steps = 0, discharge_steps = 0, reinserted = 0, neighbor_builds = 0;
+  double wall_seconds = 0, discharge_wall_seconds = 0;
+  std::vector<std::string> warnings;
+};
+
+std::uint64_t run_seed(std::int64_t base_seed, std::int64_t run_index);
+
+// Area fraction of grains inside the box [x0, x1] x [y0, y1], disks cut by the box edges counted
+// by their part inside (exact except where a disk straddles a box corner).
+double packing_fraction_in_box(const Particles& p, double x0, double x1, double y0, double y1);
+
+// Called at every sample of the steady window (issue 3 hangs coarse graining here).
+using SampleHook = std::function<void(const SiloSystem&)>;
+
+RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progress,
+                        const SampleHook& on_sample = {});
+
+// Settles a freshly filled system with the orifice closed (shared by runs and the benchmark).
+// Returns the time used; `settled` tells whether the energy criterion was met.
+double settle(SiloSystem& s, const Case& c, bool& settled, Progress* progress,
+              const std::string& task);
+
+}  // namespace silo::dem

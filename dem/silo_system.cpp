@@ -1,0 +1,259 @@
+#include "dem/silo_system.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace silo::dem {
+
+ContactLaw grain_contact_law(const Case& c) {
+  return ContactLaw::from_restitution(c.contact.stiffness * mean_grain_mass(c.grains.polydispersity),
+                                      c.contact.restitution, c.contact.friction,
+                                      c.contact.tangential_damping_ratio, c.contact.clip_attraction);
+}
+
+ContactLaw wall_contact_law(const Case& c) {
+  return ContactLaw::from_restitution(c.contact.stiffness * mean_grain_mass(c.grains.polydispersity),
+                                      c.contact.wall_restitution, c.contact.wall_friction,
+                                      c.contact.tangential_damping_ratio, c.contact.clip_attraction);
+}
+
+SiloSystem::SiloSystem(const Case& c, Particles grains, std::uint64_t seed)
+    : p_(std::move(grains)), dt_(c.dem.dt), skin_(c.dem.skin), rng_(seed) {
+  geometry_.width = c.silo.width;
+  geometry_.orifice = c.silo.orifice;
+  geometry_.closed = true;
+  pair_law_ = grain_contact_law(c);
+  wall_law_ = wall_contact_law(c);
+  for (std::size_t i = 0; i < p_.size(); ++i) p_.wall_eta[i] = wall_law_.eta_n(p_.mass[i]);
+  rebuild();
+  compute_forces();
+}
+
+double SiloSystem::kinetic_energy() const {
+  double e = 0;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const double inertia = 1.0 / p_.inv_inertia[i];
+    e += 0.5 * p_.mass[i] * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i]) +
+         0.5 * inertia * p_.omega[i] * p_.omega[i];
+  }
+  return e;
+}
+
+void SiloSystem::open_orifice() {
+  geometry_.closed = geometry_.orifice <= 0;
+  insertion_floor_ = list_.pile_top + kInsertGap;
+}
+
+double SiloSystem::take_outflow_mass() {
+  const double m = outflow_mass_;
+  outflow_mass_ = 0;
+  return m;
+}
+
+void SiloSystem::advance(double duration) {
+  const auto n = static_cast<std::int64_t>(std::llround(duration / dt_));
+  for (std::int64_t k = 0; k < n; ++k) step();
+}
+
+// Velocity Verlet: half kick, drift, forces at the new positions (with the half-step velocities
+// in the dashpots), half kick. The drift loop also tracks the largest displacement since the last
+// list build, the mass crossing y = 0 and grains that have left, so the state is read once.
+void SiloSystem::step() {
+  const std::size_t n = p_.size();
+  const double h = 0.5 * dt_;
+  double* __restrict x = p_.x.data();
+  double* __restrict y = p_.y.data();
+  double* __restrict vx = p_.vx.data();
+  double* __restrict vy = p_.vy.data();
+  double* __restrict w = p_.omega.data();
+  const double* __restrict fx = p_.fx.data();
+  const double* __restrict fy = p_.fy.data();
+  const double* __restrict tq = p_.torque.data();
+  const double* __restrict im = p_.inv_mass.data();
+  const double* __restrict ii = p_.inv_inertia.data();
+  const double* __restrict m = p_.mass.data();
+  const double* __restrict xr = p_.x_ref.data();
+  const double* __restrict yr = p_.y_ref.data();
+  double max_d2 = 0, crossed = 0;
+  bool any_exit = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    vx[i] += h * fx[i] * im[i];
+    vy[i] += h * fy[i] * im[i];
+    w[i] += h * tq[i] * ii[i];
+    const double y_old = y[i];
+    x[i] += dt_ * vx[i];
+    y[i] += dt_ * vy[i];
+    crossed += (y_old >= 0.0 && y[i] < 0.0) ? m[i] : 0.0;
+    crossed -= (y_old < 0.0 && y[i] >= 0.0) ? m[i] : 0.0;
+    const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
+    max_d2 = std::max(max_d2, ddx * ddx + ddy * ddy);
+    any_exit |= y[i] < kExitDepth;
+  }
+  outflow_mass_ += crossed;
+  ++steps_;
+  if (any_exit) {
+    for (std::size_t i = 0; i < n; ++i)
+      if (p_.y[i] < kExitDepth) park(i);
+  }
+  const bool park_expired = !parked_.empty() && steps_ - first_park_step_ >= kMaxParkSteps;
+  if (rebuild_due_ || park_expired || max_d2 > 0.25 * skin_ * skin_) rebuild();
+  compute_forces();
+  double* __restrict fx2 = p_.fx.data();
+  double* __restrict fy2 = p_.fy.data();
+  double* __restrict tq2 = p_.torque.data();
+  vx = p_.vx.data();
+  vy = p_.vy.data();
+  w = p_.omega.data();
+  im = p_.inv_mass.data();
+  ii = p_.inv_inertia.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    vx[i] += h * fx2[i] * im[i];
+    vy[i] += h * fy2[i] * im[i];
+    w[i] += h * tq2[i] * ii[i];
+  }
+}
+
+// A parked grain sits far outside the silo, at rest and out of every contact, until reinserted.
+void SiloSystem::park(std::size_t i) {
+  if (parked_.empty()) first_park_step_ = steps_;
+  parked_.push_back(static_cast<std::uint32_t>(i));
+  p_.x[i] = p_.x_ref[i] = 1e9 + 4.0 * static_cast<double>(p_.id[i]);
+  p_.y[i] = p_.y_ref[i] = 1e9;
+  p_.vx[i] = p_.vy[i] = p_.omega[i] = 0;
+}
+
+void SiloSystem::reinsert_parked() {
+  if (parked_.empty()) return;
+  const double half = geometry_.half_width();
+  const double band_lo = insertion_floor_;
+  // Grains that could overlap a new one in the band: everything above the band's floor minus a
+  // diameter (parked grains excluded).
+  std::vector<std::uint32_t> nearby;
+  for (std::size_t j = 0; j < p_.size(); ++j)
+    if (p_.y[j] > band_lo - 1.2 && p_.y[j] < 1e8) nearby.push_back(static_cast<std::uint32_t>(j));
+  for (const std::uint32_t i : parked_) {
+    const double r = p_.radius[i];
+    std::uniform_real_distribution<double> ux(-half + r, half - r);
+    for (int attempt = 0;; ++attempt) {
+      // The band rises a little after every 50 failed attempts, so insertion always succeeds.
+      const double lo = band_lo + 0.5 * static_cast<double>(attempt / 50);
+      std::uniform_real_distribution<double> uy(lo, lo + kInsertBand);
+      const double xc = ux(rng_), yc = uy(rng_);
+      bool free = true;
+      for (const std::uint32_t j : nearby) {
+        const double dx = xc - p_.x[j], dy = yc - p_.y[j], s = r + p_.radius[j];
+        if (dx * dx + dy * dy < s * s) {
+          free = false;
+          break;
+        }
+      }
+      if (!free) continue;
+      p_.x[i] = xc;
+      p_.y[i] = yc;
+      p_.vx[i] = p_.vy[i] = p_.omega[i] = 0;
+      nearby.push_back(i);
+      break;
+    }
+  }
+  reinserted_ += static_cast<std::int64_t>(parked_.size());
+  parked_.clear();
+  first_park_step_ = -1;
+}
+
+void SiloSystem::rebuild() {
+  reinsert_parked();
+  list_.rebuild(p_, pair_law_, skin_, -geometry_.half_width(), geometry_.half_width(), 0.0);
+  rebuild_due_ = false;
+}
+
+// Pair forces over the half list. Cost per listed pair: ~12 flops for the rejection test; a contact
+// adds a sqrt, a division and ~40 flops. The list is re-sorted by cell, so j is mostly near i.
+void SiloSystem::compute_forces() {
+  const std::size_t n = p_.size();
+  const double* __restrict x = p_.x.data();
+  const double* __restrict y = p_.y.data();
+  const double* __restrict vx = p_.vx.data();
+  const double* __restrict vy = p_.vy.data();
+  const double* __restrict w = p_.omega.data();
+  const double* __restrict r = p_.radius.data();
+  const double* __restrict m = p_.mass.data();
+  double* __restrict fx = p_.fx.data();
+  double* __restrict fy = p_.fy.data();
+  double* __restrict tq = p_.torque.data();
+  const std::uint32_t* __restrict start = list_.start.data();
+  const std::uint32_t* __restrict partner = list_.partner.data();
+  const double* __restrict pair_eta = list_.pair_eta.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    fx[i] = gravity_x_ * m[i];  // gravity: (0, -1) in the silo; tilted or off in tests
+    fy[i] = gravity_y_ * m[i];
+    tq[i] = 0;
+  }
+  const ContactLaw law = pair_law_;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double xi = x[i], yi = y[i], ri = r[i], vxi = vx[i], vyi = vy[i], wi = w[i];
+    double fxi = 0, fyi = 0, tqi = 0;
+    for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
+      const std::uint32_t j = partner[k];
+      const double dx = xi - x[j], dy = yi - y[j];
+      const double sum = ri + r[j];
+      const double d2 = dx * dx + dy * dy;
+      if (d2 >= sum * sum) continue;
+      const double dist = std::sqrt(d2);
+      const double nx = dx / dist, ny = dy / dist;
+      const double dvx = vxi - vx[j], dvy = vyi - vy[j];
+      const double vn = dvx * nx + dvy * ny;
+      const double vt = -dvx * ny + dvy * nx - (ri * wi + r[j] * w[j]);
+      const ContactForce f = contact_force(law, sum - dist, vn, vt, pair_eta[k]);
+      const double fcx = f.fn * nx - f.ft * ny, fcy = f.fn * ny + f.ft * nx;
+      fxi += fcx;
+      fyi += fcy;
+      tqi -= ri * f.ft;
+      fx[j] -= fcx;
+      fy[j] -= fcy;
+      tq[j] -= r[j] * f.ft;
+    }
+    fx[i] += fxi;
+    fy[i] += fyi;
+    tq[i] += tqi;
+  }
+  wall_forces();
+}
+
+// Wall contacts of the grains near a wall: the same law with m_eff = m_i. n points from the wall
+// (or corner) into the grain, t = (-n_y, n_x); the wall is at rest.
+void SiloSystem::wall_forces() {
+  loads_ = {};
+  const double half = geometry_.half_width(), half_d = geometry_.half_orifice();
+  const bool closed = geometry_.closed;
+  auto apply = [&](std::uint32_t i, double delta, double nx, double ny, double& load) {
+    const double vn = p_.vx[i] * nx + p_.vy[i] * ny;
+    const double vt = -p_.vx[i] * ny + p_.vy[i] * nx - p_.radius[i] * p_.omega[i];
+    const ContactForce f = contact_force(wall_law_, delta, vn, vt, p_.wall_eta[i]);
+    const double fcx = f.fn * nx - f.ft * ny, fcy = f.fn * ny + f.ft * nx;
+    p_.fx[i] += fcx;
+    p_.fy[i] += fcy;
+    p_.torque[i] -= p_.radius[i] * f.ft;
+    load += fcy;
+  };
+  for (const std::uint32_t i : list_.near_wall) {
+    const double xi = p_.x[i], yi = p_.y[i], ri = p_.radius[i];
+    if (const double d = ri - (xi + half); d > 0) apply(i, d, 1, 0, loads_.side_fy);
+    if (const double d = ri - (half - xi); d > 0) apply(i, d, -1, 0, loads_.side_fy);
+    if (closed || (std::fabs(xi) >= half_d && yi > 0)) {
+      if (const double d = ri - yi; d > 0 && yi > 0) apply(i, d, 0, 1, loads_.base_fy);
+      continue;
+    }
+    // Open orifice: the nearest point of the base is one of the corners (+-D/2, 0).
+    const double cx = xi < 0 ? -half_d : half_d;
+    const double dx = xi - cx, dy = yi;
+    const double d2 = dx * dx + dy * dy;
+    if (d2 < ri * ri && d2 > 0) {
+      const double dist = std::sqrt(d2);
+      apply(i, ri - dist, dx / dist, dy / dist, loads_.corner_fy);
+    }
+  }
+}
+
+}  // namespace silo::dem

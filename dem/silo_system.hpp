@@ -1,0 +1,100 @@
+// The DEM silo: grains, walls and the velocity Verlet step (physics.md sections 1-2).
+// Walls: side walls x = -W/2 and x = W/2, the base y = 0 on both sides of the orifice |x| < D/2,
+// and the two orifice corners (+-D/2, 0) as point contacts; all use the wall contact law.
+// Continuous discharge: a grain whose centre falls below exit_depth is parked and reinserted at
+// the next neighbour-list rebuild at a random x in a band above the top of the settled pile, at
+// rest, overlapping none. The band is fixed when the orifice opens: a band that followed the
+// highest grain would climb on the falling grains themselves.
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "compare/case/case.hpp"
+#include "dem/contact_law.hpp"
+#include "dem/neighbor_list.hpp"
+#include "dem/particles.hpp"
+
+namespace silo::dem {
+
+// Forces the walls exerted during the last force evaluation, for global balances.
+struct WallLoads {
+  double base_fy = 0;     // vertical force of the base segments on the grains
+  double corner_fy = 0;   // vertical force of the orifice corners
+  double side_fy = 0;     // vertical (friction) force of the side walls
+};
+
+struct SiloGeometry {
+  double width = 40, orifice = 14;
+  bool closed = true;  // the orifice is shut (filling, settling, or orifice = 0)
+  double half_width() const { return width / 2; }
+  double half_orifice() const { return orifice / 2; }
+};
+
+// The contact laws of a case: k_n from [contact] stiffness in units of m g / d (m the mean mass).
+ContactLaw grain_contact_law(const Case& c);
+ContactLaw wall_contact_law(const Case& c);
+
+class SiloSystem {
+ public:
+  static constexpr double kExitDepth = -3.0;     // grains below this have left the silo [d]
+  static constexpr double kInsertGap = 1.0;      // band starts this far above the pile top [d]
+  static constexpr double kInsertBand = 3.0;     // band height [d]
+  static constexpr std::int64_t kMaxParkSteps = 200;  // a parked grain waits at most this long
+
+  SiloSystem(const Case& c, Particles grains, std::uint64_t seed);
+
+  void step();                         // one velocity Verlet step of dt
+  void advance(double duration);       // whole steps covering `duration`
+  // Opens the orifice (orifice 0 stays shut) and fixes the reinsertion band just above the settled
+  // pile, so reinsertion keeps the fill height at its initial value.
+  void open_orifice();
+
+  const Particles& particles() const { return p_; }
+  Particles& mutable_particles() { return p_; }
+  const ContactLaw& pair_law() const { return pair_law_; }
+  const ContactLaw& wall_law() const { return wall_law_; }
+  const SiloGeometry& geometry() const { return geometry_; }
+  const NeighborList& neighbors() const { return list_; }
+  const WallLoads& wall_loads() const { return loads_; }
+  double time() const { return static_cast<double>(steps_) * dt_; }
+  double dt() const { return dt_; }
+  std::int64_t steps() const { return steps_; }
+  std::int64_t reinserted() const { return reinserted_; }
+  double kinetic_energy() const;       // translational + rotational [rho g d^3]
+  // Net mass that crossed y = 0 downwards since the last call, and reset.
+  double take_outflow_mass();
+  double pile_top() const { return list_.pile_top; }
+  double insertion_floor() const { return insertion_floor_; }
+  // Gravity in units of g; (0, -1) by default. Verification tests switch it off or tilt it.
+  void set_gravity(double gx, double gy) {
+    gravity_x_ = gx;
+    gravity_y_ = gy;
+    compute_forces();
+  }
+
+ private:
+  void compute_forces();
+  void wall_forces();
+  void park(std::size_t i);
+  void reinsert_parked();
+  void rebuild();
+
+  Particles p_;
+  SiloGeometry geometry_;
+  ContactLaw pair_law_, wall_law_;
+  NeighborList list_;
+  WallLoads loads_;
+  double dt_, skin_;
+  std::int64_t steps_ = 0, reinserted_ = 0;
+  double outflow_mass_ = 0;
+  std::vector<std::uint32_t> parked_;
+  std::int64_t first_park_step_ = -1;
+  double insertion_floor_ = 0;
+  double gravity_x_ = 0, gravity_y_ = -1;
+  bool rebuild_due_ = true;
+  std::mt19937_64 rng_;
+};
+
+}  // namespace silo::dem

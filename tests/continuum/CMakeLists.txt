@@ -1,0 +1,6 @@
+# Tests of silo::continuum (see cmake/SiloflowTest.cmake for labels).
+siloflow_add_test(continuum_rheology_test SOURCES rheology_test.cpp LABELS unit LIBS silo::continuum)
+siloflow_add_test(continuum_verify_test SOURCES verify_test.cpp petsc_main.cpp LABELS verify
+                  LIBS silo::continuum NO_GTEST_MAIN TIMEOUT 300)
+siloflow_add_test(continuum_mpi_test SOURCES mpi_test.cpp petsc_main.cpp LABELS mpi
+                  LIBS silo::continuum NO_GTEST_MAIN MPI_RANKS 2 TIMEOUT 300)
