@@ -35,7 +35,8 @@ struct Ctx {
   PetscInt xs = 0, ys = 0, xm = 0, ym = 0, ex = 0, ey = 0;
   Vec U = nullptr, Ul = nullptr, Yl = nullptr, Fl = nullptr, Uold = nullptr;
   Vec P = nullptr, Pl = nullptr, C = nullptr, Cl = nullptr;
-  Vec rhs = nullptr, rhsl = nullptr, phi = nullptr, phil = nullptr;
+  Vec rhs = nullptr, rhsl = nullptr, phi = nullptr, phil = nullptr, rot = nullptr, rotl = nullptr;
+  double chi = 1.0;  // weight of the rotational pressure correction
   Mat L = nullptr, J = nullptr, Ap = nullptr;
   KSP kspP = nullptr;
   SNES snes = nullptr;
@@ -133,6 +134,8 @@ PetscErrorCode create(Ctx& c) {
   PetscCall(VecDuplicate(c.P, &c.phi));
   PetscCall(DMCreateLocalVector(c.dmP, &c.phil));
   PetscCall(DMCreateLocalVector(c.dmP, &c.rhsl));
+  PetscCall(VecDuplicate(c.P, &c.rot));
+  PetscCall(DMCreateLocalVector(c.dmP, &c.rotl));
   PetscCall(DMCreateGlobalVector(c.dmC, &c.C));
   PetscCall(DMCreateLocalVector(c.dmC, &c.Cl));
   PetscCall(DMCreateMatrix(c.dmV, &c.L));
@@ -203,9 +206,8 @@ PetscErrorCode compute_coefficients(Ctx& c) {
   PetscFunctionReturn(0);
 }
 
-// One matrix row under construction: columns of the velocity DM with Dirichlet and open-boundary
-// closures applied (wall normal faces are 0: dropped; open-boundary v faces are the copy of their
-// interior neighbour: the coefficient moves there).
+// One matrix row under construction: columns of the velocity DM; wall normal faces are 0 and their
+// columns are dropped.
 struct Row {
   const Ctx* c;
   DMStagStencil col[24];
@@ -216,12 +218,7 @@ struct Row {
     push(DMSTAG_LEFT, i, j, w);
   }
   void add_v(PetscInt i, PetscInt j, double w) {
-    if (j == 0) {
-      if (!c->base_open(i)) return;
-      j = 1;
-    } else if (j == c->cfg.ny) {
-      j = c->cfg.ny - 1;
-    }
+    if (j == 0 && !c->base_open(i)) return;
     push(DMSTAG_DOWN, i, j, w);
   }
   void push(DMStagStencilLocation loc, PetscInt i, PetscInt j, double w) {
@@ -261,22 +258,26 @@ PetscErrorCode assemble_viscous(Ctx& c) {
         R.add_u(i + 1, j, wr);
         R.add_u(i, j, -wr - wl);
         R.add_u(i - 1, j, wl);
-        // + txy(i, j + 1) / h, txy = eta_v (du/dy + dv/dx); the top boundary is traction free
-        if (j + 1 < ny) {
+        // + txy(i, j + 1) / h, txy = eta_v (du/dy + dv/dx); on the open top du/dy = 0
+        {
           const double w = ev(i, j + 1) / h2;
-          R.add_u(i, j + 1, w);
-          R.add_u(i, j, -w);
+          if (j + 1 < ny) {
+            R.add_u(i, j + 1, w);
+            R.add_u(i, j, -w);
+          }
           R.add_v(i, j + 1, w);
           R.add_v(i - 1, j + 1, -w);
         }
-        // - txy(i, j) / h; on the base: open (traction free) or the wall law tau_w = beta u
-        if (j > 0) {
+        // - txy(i, j) / h; on the base: in the orifice du/dy = 0, elsewhere the wall law beta u
+        if (j > 0 || c.vertex_open(i)) {
           const double w = ev(i, j) / h2;
-          R.add_u(i, j, -w);
-          R.add_u(i, j - 1, w);
+          if (j > 0) {
+            R.add_u(i, j, -w);
+            R.add_u(i, j - 1, w);
+          }
           R.add_v(i, j, -w);
           R.add_v(i - 1, j, w);
-        } else if (!c.vertex_open(i)) {
+        } else {
           const double pw = 0.5 * (p[0][i - 1][c.sP] + p[0][i][c.sP]);
           R.add_u(i, 0, -wall_beta(c, ev(i, 0), a[0][i][c.sU], pw) / h);
         }
@@ -288,8 +289,29 @@ PetscErrorCode assemble_viscous(Ctx& c) {
     for (PetscInt i = c.xs; i < c.xs + c.xm; ++i) {
       DMStagStencil row{DMSTAG_DOWN, i, j, 0, 0};
       Row R{&c, {}, {}, 0};
-      if (j == 0 || j == ny) {
+      if (j == 0 && !c.base_open(i)) {
         R.push(DMSTAG_DOWN, i, j, 0.0);
+      } else if (j == 0 || j == ny) {
+        // Open face: momentum of the half cell between the face and the cell centre, with
+        // tau_yy = 0 on the boundary (dv/dn = 0) and du/dn = 0 in the boundary shear stress.
+        const PetscInt jc = j == 0 ? 0 : ny - 1, jn = j == 0 ? 1 : ny - 1;
+        const double w = 4 * ec(i, jc) / h2;
+        R.add_v(i, jn, w);
+        R.add_v(i, j, -w);
+        if (!c.periodic() && i + 1 == nx) {
+          R.add_v(i, j, -wall_beta(c, ev(nx, j), a[j][i][c.sV], p[jc][i][c.sP]) / h);
+        } else {
+          const double w2 = ev(i + 1, j) / h2;
+          R.add_v(i + 1, j, w2);
+          R.add_v(i, j, -w2);
+        }
+        if (!c.periodic() && i == 0) {
+          R.add_v(0, j, -wall_beta(c, ev(0, j), a[j][0][c.sV], p[jc][0][c.sP]) / h);
+        } else {
+          const double w3 = ev(i, j) / h2;
+          R.add_v(i, j, -w3);
+          R.add_v(i - 1, j, w3);
+        }
       } else {
         // + [tyy(i, j) - tyy(i, j - 1)] / h
         const double wu = 2 * ec(i, j) / h2, wd = 2 * ec(i, j - 1) / h2;
@@ -422,8 +444,21 @@ PetscErrorCode rhs_explicit(Ctx& c, Vec Y, Vec F) {
     }
   for (PetscInt j = c.ys; j < c.ys + c.ym + c.ey; ++j)
     for (PetscInt i = c.xs; i < c.xs + c.xm; ++i) {
-      if (j == 0 || j == ny) {
+      if (j == 0 && !c.base_open(i)) {
         f[j][i][c.sV] = 0;
+        continue;
+      }
+      if (j == 0 || j == ny) {
+        // Open face, half-cell balance: outflow flux v_b v_b through the boundary, p = 0 there.
+        const PetscInt jc = j == 0 ? 0 : ny - 1;
+        const double vb = v(i, j), sgn = j == 0 ? 1.0 : -1.0;
+        auto fyx_b = [&](PetscInt iv) {
+          if (!per && (iv == 0 || iv == nx)) return 0.0;
+          const double U = u(iv, jc);
+          return U * (U >= 0 ? v(iv - 1, j) : v(iv, j));
+        };
+        const double adv = sgn * (2 / h) * (fyy(i, jc) - vb * vb) + (fyx_b(i + 1) - fyx_b(i)) / h;
+        f[j][i][c.sV] = -adv - sgn * irho * (2 / h) * p[jc][i][c.sP] + c.cfg.gy;
         continue;
       }
       const double adv = (fyy(i, j) - fyy(i, j - 1) + fyx(i + 1, j) - fyx(i, j)) / h;
@@ -462,7 +497,6 @@ PetscErrorCode jacobian_cb(SNES, Vec, Mat Jm, Mat Pm, void* ud) {
   PetscCall(MatCopy(c->L, Pm, SAME_NONZERO_PATTERN));
   PetscCall(MatScale(Pm, -gamma / c->cfg.rho_b));
   PetscCall(MatShift(Pm, 1.0));
-  PetscCall(MatSetOption(Pm, MAT_SPD, PETSC_TRUE));
   if (Jm != Pm) {
     PetscCall(MatAssemblyBegin(Jm, MAT_FINAL_ASSEMBLY));
     PetscCall(MatAssemblyEnd(Jm, MAT_FINAL_ASSEMBLY));
@@ -476,6 +510,9 @@ PetscErrorCode setup_time_integrator(Ctx& c) {
   char name[64] = "euler";
   PetscCall(PetscOptionsGetString(nullptr, nullptr, "-continuum_imex", name, sizeof(name), &set));
   c.imex = name;
+  PetscReal chi = 1.0;
+  PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-continuum_rotational", &chi, &set));
+  c.chi = chi;
   PetscCall(check_sun(SUNContext_Create(&c.comm, &c.sun), "SUNContext_Create"));
   c.y = N_VMake_Petsc(c.U, c.sun);
   PetscCheck(c.y, c.comm, PETSC_ERR_LIB, "N_VMake_Petsc failed");
@@ -519,8 +556,11 @@ PetscErrorCode setup_time_integrator(Ctx& c) {
   PetscFunctionReturn(0);
 }
 
-// Open boundaries before the projection: v on the orifice and top faces copies its interior
-// neighbour (dv/dn = 0); the projection then corrects it with the p = 0 Dirichlet gradient.
+// Incremental projection in rotational form (Timmermans; Guermond & Shen): solve
+// -div grad phi = -(rho_b / dt) div u* with phi = 0 on the open faces (p = 0 there), then
+// u = u* - (dt / rho_b) grad phi and p += phi - chi eta_c div u*. The last term is the viscous part of
+// the Cahouet-Chabard approximation of the inverse Schur complement: without it the pressure of a
+// viscous-dominated zone (eta dt / (rho h^2) >> 1, the static zones) relaxes only by that ratio per step.
 PetscErrorCode project(Ctx& c, double dt) {
   PetscFunctionBeginUser;
   const double h = c.cfg.h, k = dt / c.cfg.rho_b;
@@ -528,23 +568,23 @@ PetscErrorCode project(Ctx& c, double dt) {
   PetscCall(DMGlobalToLocal(c.dmV, c.U, INSERT_VALUES, c.Ul));
   Arr a;
   PetscCall(DMStagVecGetArray(c.dmV, c.Ul, &a));
-  // Open faces are owned by the rank that owns their cell and its interior neighbour face (v of
-  // element (i, 1) or (i, ny - 1)) is present in the ghosted local array.
-  for (PetscInt i = c.xs; i < c.xs + c.xm; ++i) {
-    if (c.ys == 0 && c.base_open(i)) a[0][i][c.sV] = a[1][i][c.sV];
-    if (c.ey) a[ny][i][c.sV] = a[ny - 1][i][c.sV];
-  }
   // rhs = -(rho_b / dt) div u*
   {
-    Arr r;
+    Arr r, q, e;
     PetscCall(DMStagVecGetArray(c.dmP, c.rhsl, &r));
+    PetscCall(DMStagVecGetArray(c.dmP, c.rotl, &q));
+    PetscCall(DMStagVecGetArrayRead(c.dmC, c.Cl, &e));
     for (PetscInt j = c.ys; j < c.ys + c.ym; ++j)
       for (PetscInt i = c.xs; i < c.xs + c.xm; ++i) {
         const double div = (a[j][i + 1][c.sU] - a[j][i][c.sU] + a[j + 1][i][c.sV] - a[j][i][c.sV]) / h;
         r[j][i][c.sP] = -div / k;
+        q[j][i][c.sP] = -c.chi * e[j][i][c.sEc] * div;
       }
+    PetscCall(DMStagVecRestoreArrayRead(c.dmC, c.Cl, &e));
+    PetscCall(DMStagVecRestoreArray(c.dmP, c.rotl, &q));
     PetscCall(DMStagVecRestoreArray(c.dmP, c.rhsl, &r));
     PetscCall(DMLocalToGlobal(c.dmP, c.rhsl, INSERT_VALUES, c.rhs));
+    PetscCall(DMLocalToGlobal(c.dmP, c.rotl, INSERT_VALUES, c.rot));
   }
   PetscCall(KSPSolve(c.kspP, c.rhs, c.phi));
   KSPConvergedReason reason;
@@ -574,6 +614,7 @@ PetscErrorCode project(Ctx& c, double dt) {
   PetscCall(DMLocalToGlobal(c.dmV, c.Ul, INSERT_VALUES, c.U));
   PetscCall(DMGlobalToLocal(c.dmV, c.U, INSERT_VALUES, c.Ul));
   PetscCall(VecAXPY(c.P, 1.0, c.phi));
+  PetscCall(VecAXPY(c.P, 1.0, c.rot));
   PetscCall(DMGlobalToLocal(c.dmP, c.P, INSERT_VALUES, c.Pl));
   PetscFunctionReturn(0);
 }
@@ -746,7 +787,7 @@ PetscErrorCode destroy(Ctx& c) {
   PetscCall(MatDestroy(&c.L));
   PetscCall(MatDestroy(&c.J));
   PetscCall(MatDestroy(&c.Ap));
-  Vec* vecs[] = {&c.U, &c.Ul, &c.Yl, &c.Fl, &c.Uold, &c.P, &c.Pl, &c.C, &c.Cl, &c.rhs, &c.rhsl, &c.phi, &c.phil};
+  Vec* vecs[] = {&c.U, &c.Ul, &c.Yl, &c.Fl, &c.Uold, &c.P, &c.Pl, &c.C, &c.Cl, &c.rhs, &c.rhsl, &c.phi, &c.phil, &c.rot, &c.rotl};
   for (Vec* v : vecs) PetscCall(VecDestroy(v));
   PetscCall(DMDestroy(&c.dmC));
   PetscCall(DMDestroy(&c.dmP));
@@ -806,8 +847,9 @@ SolverOutput solve(const SolverConfig& cfg, std::ostream& progress) {
   const auto defaults = insert_petsc_options({{"visc_snes_type", "newtonls"},
                                               {"visc_snes_linesearch_type", "basic"},
                                               {"visc_snes_rtol", "1e-6"},
-                                              {"visc_snes_atol", "1e-14"},
-                                              {"visc_ksp_type", "cg"},
+                                              {"visc_snes_atol", "1e-10"},
+                                              {"visc_snes_max_it", "10"},
+                                              {"visc_ksp_type", "gmres"},
                                               {"visc_pc_type", "gamg"},
                                               {"visc_ksp_rtol", "1e-8"},
                                               {"proj_ksp_type", "cg"},

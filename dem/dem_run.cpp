@@ -8,6 +8,7 @@
 
 #include "compare/case/case_file.hpp"
 #include "compare/io/atomic_file.hpp"
+#include "compare/stats/block_average.hpp"
 #include "dem/contact_law.hpp"
 #include "dem/fill.hpp"
 #include "dem/silo_system.hpp"
@@ -88,13 +89,13 @@ EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress) {
   e.mass_flow_rate = sum / n;
   e.phi0 = sum_phi / n;
   if (e.runs.size() >= 2) {
-    double ss = 0, ss_phi = 0;
+    std::vector<double> rates, phis;
     for (const auto& r : e.runs) {
-      ss += (r.mass_flow_rate - e.mass_flow_rate) * (r.mass_flow_rate - e.mass_flow_rate);
-      ss_phi += (r.phi0 - e.phi0) * (r.phi0 - e.phi0);
+      rates.push_back(r.mass_flow_rate);
+      phis.push_back(r.phi0);
     }
-    e.mass_flow_rate_stderr = std::sqrt(ss / (n - 1) / n);
-    e.phi0_stderr = std::sqrt(ss_phi / (n - 1) / n);
+    e.mass_flow_rate_stderr = mean_across_runs(rates).std_error;
+    e.phi0_stderr = mean_across_runs(phis).std_error;
     e.stderr_method = "standard deviation of the run means / sqrt(runs)";
   } else {
     e.mass_flow_rate_stderr = e.runs.front().mass_flow_rate_stderr;

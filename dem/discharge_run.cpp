@@ -5,6 +5,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "compare/stats/block_average.hpp"
 #include "dem/fill.hpp"
 
 namespace silo::dem {
@@ -24,23 +25,6 @@ double segment_beyond(double r, double h) {
   if (h <= -r) return std::numbers::pi * r * r;
   return r * r * std::acos(h / r) - h * std::sqrt(r * r - h * h);
 }
-
-struct MeanError {
-  double mean = 0, stderr_ = 0;
-};
-
-MeanError mean_and_stderr(const std::vector<double>& v) {
-  MeanError out;
-  if (v.empty()) return out;
-  for (double x : v) out.mean += x;
-  out.mean /= static_cast<double>(v.size());
-  if (v.size() < 2) return out;
-  double ss = 0;
-  for (double x : v) ss += (x - out.mean) * (x - out.mean);
-  out.stderr_ = std::sqrt(ss / static_cast<double>(v.size() - 1) / static_cast<double>(v.size()));
-  return out;
-}
-
 
 }  // namespace
 
@@ -129,47 +113,43 @@ RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progres
 
   // Steady window: samples every sample_interval; blocks of block_time for the standard error.
   res.window_start = s.time();
-  const auto samples = static_cast<std::int64_t>(std::llround(c.dem.average_time / c.dem.sample_interval));
-  const auto per_block = std::max<std::int64_t>(
-      1, std::llround(c.dem.block_time / c.dem.sample_interval));
-  double block_mass = 0;
-  std::int64_t in_block = 0;
+  const auto samples = std::llround(c.dem.average_time / c.dem.sample_interval);
+  const auto per_block = static_cast<std::size_t>(
+      std::max<long long>(1, std::llround(c.dem.block_time / c.dem.sample_interval)));
   double total_mass = 0;
-  for (std::int64_t k = 0; k < samples; ++k) {
+  for (long long k = 0; k < samples; ++k) {
     s.advance(c.dem.sample_interval);
     const double m = s.take_outflow_mass();
     total_mass += m;
     res.sample_time.push_back(s.time());
     res.sample_outflow_rate.push_back(m / c.dem.sample_interval);
-    block_mass += m;
-    if (++in_block == per_block) {
-      res.block_rates.push_back(block_mass / (static_cast<double>(per_block) * c.dem.sample_interval));
-      block_mass = 0;
-      in_block = 0;
-    }
     if (on_sample) on_sample(s);
     report("average", s.time() - res.window_start, c.dem.average_time);
   }
   res.window_end = s.time();
   res.mass_flow_rate = total_mass / (res.window_end - res.window_start);
-  res.mass_flow_rate_stderr = mean_and_stderr(res.block_rates).stderr_;
-  // Drift: compare the two halves of the window's blocks.
-  const std::size_t nb = res.block_rates.size();
-  if (nb >= 4) {
-    const std::vector<double> first(res.block_rates.begin(), res.block_rates.begin() + nb / 2);
-    const std::vector<double> second(res.block_rates.end() - nb / 2, res.block_rates.end());
-    const MeanError a = mean_and_stderr(first), b = mean_and_stderr(second);
-    const double se = std::hypot(a.stderr_, b.stderr_);
-    res.drift_z = se > 0 ? (b.mean - a.mean) / se : 0;
-    if (std::fabs(res.drift_z) > 3) {
+  const std::size_t blocks = res.sample_outflow_rate.size() / per_block;
+  for (std::size_t b = 0; b < blocks; ++b) {
+    const auto first = res.sample_outflow_rate.end() - static_cast<long>((blocks - b) * per_block);
+    double sum = 0;
+    for (auto it = first; it != first + static_cast<long>(per_block); ++it) sum += *it;
+    res.block_rates.push_back(sum / static_cast<double>(per_block));
+  }
+  if (blocks >= 2)
+    res.mass_flow_rate_stderr = block_mean_by_length(res.sample_outflow_rate, per_block).std_error;
+  if (blocks >= 4) {
+    const DriftTest drift = drift_test(res.sample_outflow_rate, per_block);
+    res.drift_z = drift.z;
+    if (std::fabs(drift.z) > 3) {
       std::ostringstream w;
-      w << "flow rate drifts across the steady window: second half " << b.mean << " vs first half "
-        << a.mean << " (" << res.drift_z << " standard errors); lengthen dem.transient_time";
+      w << "flow rate drifts across the steady window: second half " << drift.second_half.mean
+        << " vs first half " << drift.first_half.mean << " (" << drift.z
+        << " standard errors); lengthen dem.transient_time";
       res.warnings.push_back(w.str());
     }
   } else if (c.silo.orifice > 0) {
-    res.warnings.push_back("fewer than 4 blocks in the steady window: no drift test; "
-                           "lengthen dem.average_time or shorten dem.block_time");
+    res.warnings.push_back("fewer than 4 blocks in the steady window: no drift test and a rough "
+                           "standard error; lengthen dem.average_time or shorten dem.block_time");
   }
   res.steps = s.steps();
   res.discharge_steps = s.steps() - discharge_step0;

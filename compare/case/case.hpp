@@ -35,7 +35,7 @@ struct DemSpec {
   std::int64_t runs = 1;          // independent runs in the ensemble
   std::int64_t seed = 1;          // base seed; run r uses a seed derived from (seed, r)
   double settle_time = 40.0;      // longest settling with the orifice closed [sqrt(d/g)]
-  double settle_energy = 1e-4;    // settled when kinetic energy per grain < this [m g d]
+  double settle_energy = 1e-3;    // settled when kinetic energy per grain < this [m g d]
   double transient_time = 20.0;   // discharge before measuring [sqrt(d/g)]
   double average_time = 80.0;     // steady window that is measured [sqrt(d/g)]
   double sample_interval = 0.5;   // time between samples of the flow and fields [sqrt(d/g)]

@@ -30,12 +30,18 @@ TEST(ContinuumMpi, TwoRanksMatchSerial) {
   c.t_max = 1e9;
   c.max_steps = 80;
   c.progress_every = 0;
+  // Tight solver tolerances, so that the comparison measures the decomposition, not the tolerances.
+  const auto opts = sc::insert_petsc_options({{"visc_snes_rtol", "1e-12"},
+                                              {"visc_snes_atol", "1e-13"},
+                                              {"visc_ksp_rtol", "1e-13"},
+                                              {"proj_ksp_rtol", "1e-13"}});
   std::ostringstream log;
   const sc::SolverOutput par = sc::solve(c, log);
   c.self_comm = true;
   const sc::SolverOutput ser = sc::solve(c, log);
+  sc::clear_petsc_options(opts);
   ASSERT_EQ(par.steps, ser.steps);
-  EXPECT_NEAR(par.t, ser.t, 1e-9 * ser.t);
+  EXPECT_NEAR(par.t, ser.t, 1e-8 * ser.t);
   double dv = 0, vmax = 0;
   for (std::size_t k = 0; k < ser.v_faces.size(); ++k) {
     dv = std::max(dv, std::abs(par.v_faces[k] - ser.v_faces[k]));
@@ -49,9 +55,10 @@ TEST(ContinuumMpi, TwoRanksMatchSerial) {
   }
   std::printf("2 ranks vs serial after %lld steps: Q %.10f vs %.10f, max |dv| / max|v| %.2e, max |dp| / max p %.2e\n",
               static_cast<long long>(par.steps), par.q_out, ser.q_out, dv / vmax, dp / pmax);
-  // Viscous solves to rtol 1e-8 and projections to 1e-10 with decomposition-dependent
-  // preconditioners: the two runs agree to about the Krylov tolerance, accumulated over 80 steps.
-  EXPECT_LT(std::abs(par.q_out - ser.q_out), 1e-6 * std::abs(ser.q_out));
-  EXPECT_LT(dv / vmax, 1e-6);
-  EXPECT_LT(dp / pmax, 1e-6);
+  // Krylov solves to 1e-13 with decomposition-dependent preconditioners (GAMG aggregates per
+  // rank): the two runs agree to about 1e-10 after 80 steps; 1e-8 leaves room for the growth of
+  // round-off through the nonlinear (lagged-eta) steps.
+  EXPECT_LT(std::abs(par.q_out - ser.q_out), 1e-8 * std::abs(ser.q_out));
+  EXPECT_LT(dv / vmax, 1e-8);
+  EXPECT_LT(dp / pmax, 1e-8);
 }

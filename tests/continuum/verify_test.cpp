@@ -50,7 +50,7 @@ PoiseuilleError poiseuille(int n) {
   c.progress_every = 0;
   std::ostringstream log;
   const sc::SolverOutput o = sc::solve(c, log);
-  EXPECT_TRUE(o.converged) << "N = " << n;
+  EXPECT_TRUE(o.converged) << "N = " << n << "\n" << log.str();
   PoiseuilleError e;
   for (int j = 1; j < c.ny; ++j)
     for (int i = 0; i < n; ++i) {
@@ -68,8 +68,8 @@ PoiseuilleError poiseuille(int n) {
 double bagnold_error(int n, double* u_surface = nullptr) {
   const double Hl = 4.0, tan_t = 0.45, th = std::atan(tan_t), rho_b = 0.84;
   silo::RheologySpec s;
-  s.eta_min = 1e-4;
-  s.eta_max = 1e6;
+  s.eta_min = 1e-4;  // below the exact eta = mu sqrt(p) / I everywhere except the top half cell
+  s.eta_max = 1e2;   // above the exact eta (<= 2.3): the clamp does not touch the steady state
   s.p_min = 1e-10;
   sc::SolverConfig c;
   c.rheology = sc::make_rheology(s);
@@ -83,9 +83,10 @@ double bagnold_error(int n, double* u_surface = nullptr) {
   c.gy = -std::cos(th);
   c.cfl = 50;  // parallel flow: the advection term vanishes identically
   c.dt_max = 1.0;
-  c.t_max = 400;
-  c.steady_tolerance = 1e-10;
-  c.velocity_tolerance = 1e-9;
+  c.t_max = 800;
+  // The layer relaxes with an e-folding time ~25: stopping at 1e-7 leaves ~3e-6 of the flow rate.
+  c.steady_tolerance = 1e-7;
+  c.velocity_tolerance = 1e-7;
   c.progress_every = 0;
   std::ostringstream log;
   const sc::SolverOutput o = sc::solve(c, log);
@@ -120,9 +121,10 @@ TEST(ContinuumVerify, BagnoldProfileConverges) {
   const double p1 = order(e8, e16), p2 = order(e16, e32);
   std::printf("Bagnold Linf errors %.3e %.3e %.3e (surface velocity %.3f), orders %.3f %.3f\n", e8, e16,
               e32, us, p1, p2);
-  // The exact shear rate ~ sqrt(Hl - y) is not smooth at the free surface: observed order ~1.5.
-  EXPECT_GT(p1, 1.3);
-  EXPECT_GT(p2, 1.3);
+  // Observed 2.17 and 2.05 (the shear rate ~ sqrt(Hl - y) is not smooth at the free surface, but
+  // the velocity error stays second order in the maximum norm here).
+  EXPECT_GT(p1, 1.7);
+  EXPECT_GT(p2, 1.7);
   EXPECT_LT(e32 / us, 5e-3);
 }
 

@@ -1,0 +1,236 @@
+"""Synthetic siloflow result and sweep directories for the report tests.
+
+The fields are analytic, written with h5py in exactly the layout of compare/fields/field_io.cpp
+(uint64 nx, ny; f64 x0, y0, dx, dy; /grid/x, /grid/y; /fields/<name> [ny][nx] with unit and
+description; <name>_stderr marked by stderr_of; /profiles/<table>/<column> with unit, in creation
+order; root attribute metadata_json). The velocity is
+    v_y(x, y) = -(v_b + A exp(-y / L) c(x)) w(x),  c(x) = exp(-(x / (0.6 D))^2),
+so |dv_y/dy| = (A / L) exp(-y / L) c(x) w(x) and the transition point is known in closed form:
+    y_t(x) = L ln(A c(x) w(x) / (L critical)).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+MU_W = 0.4
+PHI = 0.84
+C_PRIME, K_BEV = 1.46, 0.6
+
+
+def janssen(depth, K, gamma=PHI, W=40.0, mu_w=MU_W):
+    return gamma * W / (2 * mu_w * K) * (1 - np.exp(-2 * mu_w * K * np.asarray(depth, float) / W))
+
+
+def case_json(W, D, H, name="synthetic"):
+    return {"case": {"name": name, "description": f"synthetic W={W} D={D} H={H}", "source": "synthetic"},
+            "silo": {"width": W, "orifice": D, "fill_height": H},
+            "coarse_graining": {"width": 1.0, "critical_gradient": 0.01},
+            "contact": {"wall_friction": MU_W, "friction": 0.4}}
+
+
+def case_toml(W, D, H, name="synthetic"):
+    return (f'[case]\nname = "{name}"\ndescription = "synthetic W={W} D={D} H={H}"\n\n'
+            f"[silo]\nwidth = {W}\norifice = {D}\nfill_height = {H}\n\n"
+            "[coarse_graining]\nwidth = 1.0\ncritical_gradient = 0.01\n")
+
+
+def flow_params(D, side):
+    L = 5.0 * D / 14.0 * (1.0 if side == "dem" else 1.1)
+    A = 3.0 if side == "dem" else 3.2
+    return L, A
+
+
+def make_fields(W, D, H, side):
+    """Returns (x, y, fields {name: (value, unit, description, stderr or None)}, tables)."""
+    nx, ny = int(round(W)), int(round(H))
+    x = -W / 2 + np.arange(nx) + 0.5
+    y = np.arange(ny) + 0.5
+    X, Y = np.meshgrid(x, y)
+    L, A = flow_params(D, side)
+    c = np.exp(-(X / (0.6 * D)) ** 2)
+    wall = 1 - (2 * X / W) ** 8
+    vb = 0.15
+    vy = -(vb + A * np.exp(-Y / L) * c) * wall
+    dvy = (A / L) * np.exp(-Y / L) * c * wall
+    vx = -0.3 * X / W * np.exp(-Y / L)
+    dvy_dx = np.gradient(vy, x, axis=1)
+    shear = np.sqrt(dvy ** 2 + dvy_dx ** 2) + 1e-5
+    K = 0.57 if side == "dem" else 0.6
+    p = janssen(H - Y, K, W=W) * (1 - 0.6 * np.exp(-Y / L) * c) + 0.05
+    inertial = shear / np.sqrt(p)
+    phi = PHI - 0.1 * np.exp(-Y / L) * c
+    dem = side == "dem"
+
+    def se(v, rel, absolute):
+        return (rel * np.abs(v) + absolute) if dem else None
+
+    f = {
+        "phi": (phi, "1", "packing fraction", se(phi, 0.01, 0.002)),
+        "density": (phi, "rho", "density", se(phi, 0.01, 0.002)),
+        "vx": (vx, "sqrt(g d)", "x velocity", se(vx, 0.05, 0.005)),
+        "vy": (vy, "sqrt(g d)", "y velocity", se(vy, 0.03, 0.01)),
+        "sigma_xx": (0.9 * p, "rho g d", "stress xx", se(p, 0.03, 0.01)),
+        "sigma_xy": (0.05 * p * X / W, "rho g d", "stress xy", se(p, 0.01, 0.01)),
+        "sigma_yy": (1.1 * p, "rho g d", "stress yy", se(p, 0.03, 0.01)),
+        "pressure": (p, "rho g d", "pressure", se(p, 0.03, 0.01)),
+        "shear_rate": (shear, "sqrt(g/d)", "shear rate", se(shear, 0.05, 1e-4)),
+        "inertial_number": (inertial, "1", "inertial number", se(inertial, 0.05, 1e-5)),
+        "dvy_dy": (dvy, "sqrt(g/d)", "d v_y / d y", se(dvy, 0.05, 5e-4)),
+        "mu_effective": (0.3 + 0.2 * inertial / (0.4 + inertial), "1", "mu", None),
+    }
+    if dem:
+        f["sigma_k_yy"] = (0.01 * p, "rho g d", "kinetic stress yy", None)
+        f["sigma_c_yy"] = (1.09 * p, "rho g d", "contact stress yy", None)
+    base_x = x.copy()
+    base = janssen(H, 0.57 if dem else 0.6, W=W) * (1 + 0.15 * np.tanh((np.abs(x) - D / 2) / 3))
+    base[np.abs(x) < D / 2] = np.nan
+    tables = {"base_stress": [("x", base_x, "d"), ("sigma_yy", base, "rho g d")]}
+    if dem:
+        tables["base_stress"].append(("sigma_yy_stderr", 0.03 * base, "rho g d"))
+        cx = x[np.abs(x) < D / 2]
+        cc = np.exp(-(cx / (0.6 * D)) ** 2) * (1 - (2 * cx / W) ** 8)
+        yt = L * np.log(A * cc / (L * 0.01))
+        vt = -(vb + A * np.exp(-yt / L) * cc) * (1 - (2 * cx / W) ** 8)
+        vo = -(vb + A * np.exp(-0.5 / L) * cc) * (1 - (2 * cx / W) ** 8)
+        st = 1.1 * (janssen(H - yt, K, W=W) * (1 - 0.6 * np.exp(-yt / L) * cc) + 0.05)
+        tables["transition"] = [("x", cx, "d"), ("y_t", yt, "d"), ("v_y_at_y_t", vt, "sqrt(g d)"),
+                                ("v_y_outlet", vo, "sqrt(g d)"), ("sigma_yy_at_y_t", st, "rho g d")]
+    return x, y, f, tables
+
+
+def write_fields_h5(path, W, D, H, side, metadata):
+    x, y, fields, tables = make_fields(W, D, H, side)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    vlen = h5py.string_dtype("utf-8")
+    with h5py.File(path, "w", track_order=True) as f:
+        f.attrs.create("metadata_json", json.dumps(metadata), dtype=vlen)
+        g = f.create_group("grid")
+        g.attrs.create("nx", len(x), dtype="<u8")
+        g.attrs.create("ny", len(y), dtype="<u8")
+        for k, v in (("x0", -W / 2), ("y0", 0.0), ("dx", 1.0), ("dy", 1.0)):
+            g.attrs.create(k, v, dtype="<f8")
+        for k, v in (("x", x), ("y", y)):
+            ds = g.create_dataset(k, data=v, dtype="<f8")
+            ds.attrs.create("unit", "d", dtype=vlen)
+        fg = f.create_group("fields", track_order=True)
+        for name, (value, unit, desc, err) in fields.items():
+            ds = fg.create_dataset(name, data=value, dtype="<f8")
+            ds.attrs.create("unit", unit, dtype=vlen)
+            ds.attrs.create("description", desc, dtype=vlen)
+            if err is not None:
+                es = fg.create_dataset(name + "_stderr", data=err, dtype="<f8")
+                es.attrs.create("unit", unit, dtype=vlen)
+                es.attrs.create("description", "standard error of " + name, dtype=vlen)
+                es.attrs.create("stderr_of", name, dtype=vlen)
+        pg = f.create_group("profiles", track_order=True)
+        for tname, cols in tables.items():
+            tg = pg.create_group(tname, track_order=True)
+            for cname, data, unit in cols:
+                ds = tg.create_dataset(cname, data=data, dtype="<f8")
+                ds.attrs.create("unit", unit, dtype=vlen)
+    return fields, tables
+
+
+def point_numbers(W, D, H, side):
+    L, A = flow_params(D, side)
+    yt0 = L * math.log(A / (L * 0.01))
+    K_b, K_t = (0.57, 0.62) if side == "dem" else (0.6, 0.66)
+    sat = 1 - math.exp(-H / 60.0)
+    return {
+        "mass_flow_rate": C_PRIME * PHI * (D - K_BEV) ** 1.5 * sat * (1.0 if side == "dem" else 1.05),
+        "y_t_axis": yt0,
+        "sigma_yy_base_mean": float(janssen(H, K_b, W=W)),
+        "sigma_yy_at_y_t_axis": float(janssen(H - yt0, K_t, W=W)),
+        "phi_bulk": PHI,
+    }
+
+
+def make_result_dir(d: Path, W=40.0, D=14.0, H=60.0, sides=("dem", "continuum"), compare=True):
+    d.mkdir(parents=True, exist_ok=True)
+    (d / "case.toml").write_text(case_toml(W, D, H))
+    cj = case_json(W, D, H)
+    numbers = {}
+    for side in sides:
+        nums = point_numbers(W, D, H, side)
+        numbers[side] = nums
+        s = dict(nums)
+        for k, v in nums.items():
+            s[k + "_stderr"] = 0.02 * v if side == "dem" else None
+        s["case"] = cj
+        (d / side).mkdir(exist_ok=True)
+        (d / side / "summary.json").write_text(json.dumps(s, indent=2))
+        write_fields_h5(d / side / "fields.h5", W, D, H, side, {"case": cj})
+    if compare:
+        cmp = {}
+        for q in ("mass_flow_rate", "y_t_axis", "sigma_yy_base_mean", "sigma_yy_at_y_t_axis"):
+            dv = numbers.get("dem", {}).get(q)
+            cv = numbers.get("continuum", {}).get(q)
+            entry = {"dem": {"value": dv, "stderr": 0.02 * dv if dv else None},
+                     "continuum": {"value": cv, "stderr": None}}
+            entry["ratio"] = cv / dv if dv and cv else None
+            entry["agree"] = bool(dv and cv and abs(cv - dv) <= 2 * 0.02 * dv)
+            cmp[q] = entry
+        (d / "compare").mkdir(exist_ok=True)
+        (d / "compare" / "summary.json").write_text(json.dumps(cmp, indent=2))
+    return numbers
+
+
+def make_sweep_dir(sd: Path, W=40.0):
+    """Janssen arm D = 14, H = 50, 100, 150; Beverloo arm H = 100, D = 10, 12, 14 (shared point)."""
+    sd.mkdir(parents=True, exist_ok=True)
+    pts = sorted({(14.0, 50.0), (14.0, 100.0), (14.0, 150.0), (10.0, 100.0), (12.0, 100.0)})
+    listing = []
+    for D, H in pts:
+        rel = f"points/D{D:g}_H{H:g}"
+        make_result_dir(sd / rel, W, D, H)
+        listing.append({"orifice": D, "fill_height": H, "dir": rel})
+    (sd / "sweep.json").write_text(json.dumps({"base_case": "synthetic.toml", "points": listing}, indent=2))
+
+    def pm(v, e):
+        return {"value": v, "stderr": e}
+
+    fits = {
+        "beverloo": {
+            "dem": [{"fill_height": 100.0, "C_prime": pm(C_PRIME * (1 - math.exp(-100 / 60)), 0.03),
+                     "k": pm(K_BEV, 0.2), "phi0": PHI, "n_points": 3}],
+            "continuum": [{"fill_height": 100.0, "C_prime": pm(1.05 * C_PRIME * (1 - math.exp(-100 / 60)), 0.03),
+                           "k": pm(K_BEV, 0.2), "phi0": PHI, "n_points": 3}],
+        },
+        "janssen": {
+            side: {"orifice": 14.0, "gamma": PHI, "W": W, "mu_w": MU_W,
+                   "y_t0": point_numbers(W, 14.0, 100.0, side)["y_t_axis"],
+                   "base": {"K": pm(kb, 0.01)}, "transition": {"K": pm(kt, 0.02)}}
+            for side, kb, kt in (("dem", 0.57, 0.62), ("continuum", 0.6, 0.66))
+        },
+        "velocity_scaling": {
+            side: {"fill_height": 100.0,
+                   "v_t": {"sqrt_gD": {"mean_relative_spread": 0.2}, "sqrt_gy_t": {"mean_relative_spread": 0.15}},
+                   "v_o": {"sqrt_gD": {"mean_relative_spread": 0.03}, "sqrt_gy_t": {"mean_relative_spread": 0.1}},
+                   "delta_v": {"sqrt_gD": {"mean_relative_spread": 0.12}, "sqrt_gy_t": {"mean_relative_spread": 0.04}}}
+            for side in ("dem", "continuum")
+        },
+    }
+    (sd / "compare").mkdir(exist_ok=True)
+    (sd / "compare" / "fits.json").write_text(json.dumps(fits, indent=2))
+    cmp = {"C_prime": {"dem": pm(1.46, 0.03), "continuum": pm(1.53, 0.03), "ratio": 1.048, "agree": False},
+           "k": {"dem": pm(0.6, 0.2), "continuum": pm(0.6, 0.2), "ratio": 1.0, "agree": True},
+           "K_base": {"dem": pm(0.57, 0.01), "continuum": pm(0.6, 0.01), "ratio": 1.053, "agree": False},
+           "K_transition": {"dem": pm(0.62, 0.02), "continuum": pm(0.66, 0.02), "ratio": 1.065, "agree": False}}
+    (sd / "compare" / "summary.json").write_text(json.dumps(cmp, indent=2))
+    return pts
+
+
+if __name__ == "__main__":  # build a synthetic result and sweep for looking at the figures
+    import sys
+
+    root = Path(sys.argv[1] if len(sys.argv) > 1 else "/tmp/siloflow_synthetic")
+    make_result_dir(root / "case", H=80.0)
+    make_result_dir(root / "dem_only", H=60.0, sides=("dem",), compare=False)
+    make_sweep_dir(root / "sweep")
+    print(root)
