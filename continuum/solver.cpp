@@ -37,6 +37,7 @@ struct Ctx {
   Vec P = nullptr, Pl = nullptr, C = nullptr, Cl = nullptr;
   Vec rhs = nullptr, rhsl = nullptr, phi = nullptr, phil = nullptr, rot = nullptr, rotl = nullptr;
   double chi = 1.0;  // weight of the rotational pressure correction
+  double t_coef = 0, t_asm = 0, t_ark = 0, t_proj = 0;  // wall seconds per phase (-continuum_profile)
   Mat L = nullptr, J = nullptr, Ap = nullptr;
   KSP kspP = nullptr;
   SNES snes = nullptr;
@@ -138,6 +139,10 @@ PetscErrorCode create(Ctx& c) {
   PetscCall(DMCreateLocalVector(c.dmP, &c.rotl));
   PetscCall(DMCreateGlobalVector(c.dmC, &c.C));
   PetscCall(DMCreateLocalVector(c.dmC, &c.Cl));
+  // Preallocate only: DMStag would otherwise insert explicit zeros over the whole (width 2) box
+  // stencil, five times the real operator, which slows factorisations and misleads GAMG.
+  PetscCall(DMSetMatrixPreallocateOnly(c.dmV, PETSC_TRUE));
+  PetscCall(DMSetMatrixPreallocateOnly(c.dmP, PETSC_TRUE));
   PetscCall(DMCreateMatrix(c.dmV, &c.L));
   PetscCall(DMCreateMatrix(c.dmP, &c.Ap));
   PetscFunctionReturn(0);
@@ -653,13 +658,23 @@ PetscErrorCode diagnostics(Ctx& c, Diag& d) {
 
 PetscErrorCode step(Ctx& c, double t, double dt) {
   PetscFunctionBeginUser;
+  PetscLogDouble t0, t1, t2, t3, t4;
+  PetscCall(PetscTime(&t0));
   PetscCall(compute_coefficients(c));
+  PetscCall(PetscTime(&t1));
   PetscCall(assemble_viscous(c));
+  PetscCall(PetscTime(&t2));
   PetscCall(check_sun(ARKStepReset(c.ark, t, c.y), "ARKStepReset"));
   PetscCall(check_sun(ARKStepSetFixedStep(c.ark, dt), "ARKStepSetFixedStep"));
   sunrealtype tret = t;
   PetscCall(check_sun(ARKStepEvolve(c.ark, t + dt, c.y, &tret, ARK_ONE_STEP), "ARKStepEvolve"));
+  PetscCall(PetscTime(&t3));
   PetscCall(project(c, dt));
+  PetscCall(PetscTime(&t4));
+  c.t_coef += t1 - t0;
+  c.t_asm += t2 - t1;
+  c.t_ark += t3 - t2;
+  c.t_proj += t4 - t3;
   PetscFunctionReturn(0);
 }
 
@@ -841,20 +856,29 @@ SolverOutput solve(const SolverConfig& cfg, std::ostream& progress) {
   if (cfg.nx < 2 || cfg.ny < 2) throw std::invalid_argument("continuum solver needs at least 2 x 2 cells");
   const auto clock0 = std::chrono::steady_clock::now();
   // Defaults below the case and the command line. The viscous stage system is linear in u (eta is
-  // lagged over the step): one Newton step with a basic line search solves it to the Krylov
-  // tolerance, and SNES reports FNORM_RELATIVE, which SUNNonlinSol_PetscSNES counts as success (it
-  // counts ksponly's CONVERGED_ITS as a failure).
-  const auto defaults = insert_petsc_options({{"visc_snes_type", "newtonls"},
-                                              {"visc_snes_linesearch_type", "basic"},
-                                              {"visc_snes_rtol", "1e-6"},
-                                              {"visc_snes_atol", "1e-10"},
-                                              {"visc_snes_max_it", "10"},
-                                              {"visc_ksp_type", "gmres"},
-                                              {"visc_pc_type", "gamg"},
-                                              {"visc_ksp_rtol", "1e-8"},
-                                              {"proj_ksp_type", "cg"},
-                                              {"proj_pc_type", "gamg"},
-                                              {"proj_ksp_rtol", "1e-10"}});
+  // lagged over the step): one Newton step with a basic line search solves it, and SNES reports
+  // FNORM_ABS/RELATIVE, which SUNNonlinSol_PetscSNES counts as success (it counts ksponly's
+  // CONVERGED_ITS as a failure). Sparse direct solves: the viscous operator has eta contrasts of
+  // eta_max / eta_min = 1e4 and AMG (GAMG, BoomerAMG) needed 100-300 Krylov iterations per step on
+  // the demo silo; LU with nested dissection costs ~60 ms there. The projection matrix is constant:
+  // factored once. In parallel MUMPS does the factorisations.
+  int nranks = 1;
+  MPI_Comm_size(cfg.self_comm ? PETSC_COMM_SELF : PETSC_COMM_WORLD, &nranks);
+  std::vector<std::pair<std::string, std::string>> defaults_list = {
+      {"visc_snes_type", "newtonls"},  {"visc_snes_linesearch_type", "basic"},
+      {"visc_snes_rtol", "1e-6"},      {"visc_snes_atol", "1e-10"},
+      {"visc_snes_max_it", "10"},      {"visc_ksp_type", "preonly"},
+      {"visc_pc_type", "lu"},          {"visc_ksp_rtol", "1e-8"},
+      {"proj_ksp_type", "preonly"},    {"proj_pc_type", "cholesky"},
+      {"proj_ksp_rtol", "1e-10"}};
+  if (nranks == 1) {
+    defaults_list.push_back({"visc_pc_factor_mat_ordering_type", "nd"});
+    defaults_list.push_back({"proj_pc_factor_mat_ordering_type", "nd"});
+  } else {
+    defaults_list.push_back({"visc_pc_factor_mat_solver_type", "mumps"});
+    defaults_list.push_back({"proj_pc_factor_mat_solver_type", "mumps"});
+  }
+  const auto defaults = insert_petsc_options(defaults_list);
   Ctx c;
   c.cfg = cfg;
   c.comm = cfg.self_comm ? PETSC_COMM_SELF : PETSC_COMM_WORLD;
@@ -924,6 +948,12 @@ SolverOutput solve(const SolverConfig& cfg, std::ostream& progress) {
         break;
       }
     }
+    PetscBool prof = PETSC_FALSE;
+    check(PetscOptionsHasName(nullptr, nullptr, "-continuum_profile", &prof), "PetscOptionsHasName");
+    if (prof && rank == 0)
+      progress << "continuum profile [s]: coefficients " << c.t_coef << ", viscous assembly " << c.t_asm
+               << ", ARKODE step (advection + viscous solve) " << c.t_ark << ", projection " << c.t_proj
+               << "\n";
     check(gather(c, o), "gather");
     check(describe_solvers(c, o), "describe_solvers");
   }

@@ -1,12 +1,14 @@
 #include "dem/dem_run.hpp"
 
 #include <atomic>
+#include <limits>
 #include <chrono>
 #include <cmath>
 #include <numbers>
 #include <thread>
 
 #include "compare/case/case_file.hpp"
+#include "compare/fields/field_io.hpp"
 #include "compare/io/atomic_file.hpp"
 #include "compare/stats/block_average.hpp"
 #include "dem/contact_law.hpp"
@@ -68,8 +70,17 @@ EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress) {
   e.runs.resize(static_cast<std::size_t>(c.dem.runs));
   std::atomic<std::int64_t> next{0};
   auto worker = [&] {
-    for (std::int64_t r = next++; r < c.dem.runs; r = next++)
-      e.runs[static_cast<std::size_t>(r)] = run_discharge(c, r, progress);
+    for (std::int64_t r = next++; r < c.dem.runs; r = next++) {
+      RunResult run = run_discharge(c, r, progress);
+      // With several runs the errors come from the spread over runs, so a run keeps only the
+      // total of its blocks (memory: 11 channels per cell instead of 11 per cell per block).
+      if (c.dem.runs > 1 && run.field_blocks.size() > 1) {
+        for (std::size_t b = 1; b < run.field_blocks.size(); ++b)
+          run.field_blocks.front().add(run.field_blocks[b]);
+        run.field_blocks.resize(1);
+      }
+      e.runs[static_cast<std::size_t>(r)] = std::move(run);
+    }
   };
   const int threads = std::max(1, std::min<int>(jobs, static_cast<int>(c.dem.runs)));
   std::vector<std::thread> pool;
@@ -102,8 +113,94 @@ EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress) {
     e.stderr_method = "block averages within the single run (blocks of dem.block_time)";
   }
   e.particle_steps_per_second = discharge_wall > 0 ? discharge_ps / discharge_wall : 0;
+  e.fields = ensemble_fields(c, e.runs);
   e.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return e;
+}
+
+namespace {
+
+ScalarEstimate estimate(double value, const std::vector<double>& replica_values) {
+  ScalarEstimate est;
+  est.value = value;
+  std::vector<double> finite;
+  for (double v : replica_values)
+    if (std::isfinite(v)) finite.push_back(v);
+  est.replicas = finite.size();
+  est.stderr_value = finite.size() >= 2 ? mean_across_runs(finite).std_error
+                                        : std::numeric_limits<double>::quiet_NaN();
+  return est;
+}
+
+// Per-cell standard error over the replicas' fields (cells where a replica has no value are
+// left out of that cell's spread).
+void attach_field_errors(FieldSet& total, const std::vector<FieldSet>& replicas) {
+  if (replicas.size() < 2) return;
+  for (auto& [name, field] : total.fields) {
+    field.stderr_value.assign(field.value.size(), std::numeric_limits<double>::quiet_NaN());
+    std::vector<double> v;
+    for (std::size_t c = 0; c < field.value.size(); ++c) {
+      v.clear();
+      for (const FieldSet& r : replicas) {
+        const double x = r.at(name).value[c];
+        if (std::isfinite(x)) v.push_back(x);
+      }
+      if (v.size() >= 2) field.stderr_value[c] = mean_across_runs(v).std_error;
+    }
+  }
+}
+
+}  // namespace
+
+EnsembleFields ensemble_fields(const Case& c, const std::vector<RunResult>& runs) {
+  const SiloShape shape{c.silo.width, c.silo.orifice, c.silo.fill_height};
+  const double critical = c.coarse_graining.critical_gradient;
+  EnsembleFields out;
+  std::vector<CoarseSums> replicas;
+  if (runs.size() >= 2) {
+    out.replicas = "runs";
+    for (const RunResult& r : runs) {
+      CoarseSums sum(r.field_blocks.front().grid);
+      for (const CoarseSums& b : r.field_blocks) sum.add(b);
+      replicas.push_back(std::move(sum));
+    }
+  } else {
+    out.replicas = "blocks of dem.block_time within the single run";
+    replicas = runs.front().field_blocks;
+  }
+  CoarseSums total(replicas.front().grid);
+  for (const CoarseSums& r : replicas) total.add(r);
+
+  out.fields = fields_from_sums(total);
+  out.base_stress = base_stress_profile(total);
+  out.analysis = analyse_silo(out.fields, out.base_stress, shape, critical);
+
+  std::vector<FieldSet> replica_fields;
+  std::vector<double> y_t, sigma_base, sigma_t, phi;
+  std::vector<std::vector<double>> base_profiles;
+  for (const CoarseSums& r : replicas) {
+    replica_fields.push_back(fields_from_sums(r));
+    base_profiles.push_back(base_stress_profile(r));
+    const SiloAnalysis a = analyse_silo(replica_fields.back(), base_profiles.back(), shape, critical);
+    y_t.push_back(a.y_t_axis);
+    sigma_base.push_back(a.sigma_yy_base_mean);
+    sigma_t.push_back(a.sigma_yy_at_y_t_axis);
+    phi.push_back(a.phi_bulk);
+  }
+  attach_field_errors(out.fields, replica_fields);
+  out.base_stress_stderr.assign(out.base_stress.size(), std::numeric_limits<double>::quiet_NaN());
+  if (replicas.size() >= 2) {
+    for (std::size_t k = 0; k < out.base_stress.size(); ++k) {
+      std::vector<double> v;
+      for (const auto& b : base_profiles) v.push_back(b[k]);
+      out.base_stress_stderr[k] = mean_across_runs(v).std_error;
+    }
+  }
+  out.y_t_axis = estimate(out.analysis.y_t_axis, y_t);
+  out.sigma_yy_base_mean = estimate(out.analysis.sigma_yy_base_mean, sigma_base);
+  out.sigma_yy_at_y_t_axis = estimate(out.analysis.sigma_yy_at_y_t_axis, sigma_t);
+  out.phi_bulk = estimate(out.analysis.phi_bulk, phi);
+  return out;
 }
 
 nlohmann::json summary_json(const Case& c, const EnsembleResult& e) {
@@ -118,6 +215,16 @@ nlohmann::json summary_json(const Case& c, const EnsembleResult& e) {
   j["phi0_stderr"] = e.phi0_stderr;
   j["phi0_definition"] = "packing fraction of the settled, closed silo in the box 2 d inside the "
                          "side walls and base and 3 d below the pile top";
+  auto put = [&](const char* key, const ScalarEstimate& est) {
+    j[key] = est.value;
+    j[std::string(key) + "_stderr"] = est.stderr_value;
+  };
+  put("y_t_axis", e.fields.y_t_axis);
+  put("sigma_yy_base_mean", e.fields.sigma_yy_base_mean);
+  put("sigma_yy_at_y_t_axis", e.fields.sigma_yy_at_y_t_axis);
+  put("phi_bulk", e.fields.phi_bulk);
+  j["field_errors_from"] = e.fields.replicas;
+  j["critical_gradient"] = c.coarse_graining.critical_gradient;
   j["n_particles"] = e.runs.front().n_particles;
   j["runs"] = e.runs.size();
   j["steps"] = e.steps;
@@ -146,7 +253,23 @@ nlohmann::json summary_json(const Case& c, const EnsembleResult& e) {
   return j;
 }
 
-void write_summary(const std::filesystem::path& out_dir, const nlohmann::json& summary) {
+void write_outputs(const std::filesystem::path& out_dir, const Case& c, const EnsembleResult& e,
+                   const nlohmann::json& summary) {
+  const EnsembleFields& f = e.fields;
+  const FieldGrid& g = f.fields.grid;
+  NamedTable base{"base_stress", {"x", "sigma_yy", "sigma_yy_stderr"}, {"d", "rho g d", "rho g d"}, {}};
+  std::vector<double> xs;
+  for (std::size_t i = 0; i < g.nx; ++i) xs.push_back(g.x_centre(i));
+  base.columns = {xs, f.base_stress, f.base_stress_stderr};
+  const SiloAnalysis& a = f.analysis;
+  NamedTable transition{"transition",
+                        {"x", "y_t", "v_y_at_y_t", "v_y_outlet", "sigma_yy_at_y_t"},
+                        {"d", "d", "sqrt(g d)", "sqrt(g d)", "rho g d"},
+                        {a.transition.x, a.transition.y_t, a.vy_at_transition, a.vy_outlet,
+                         a.sigma_yy_at_transition}};
+  nlohmann::json attributes{{"case", case_to_json(c)}, {"summary", summary}};
+  attributes["summary"].erase("per_run");
+  write_fields_h5(out_dir / "dem" / "fields.h5", f.fields, attributes, {base, transition});
   write_file_atomically(out_dir / "dem" / "summary.json", summary.dump(2) + "\n");
 }
 

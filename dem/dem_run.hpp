@@ -8,6 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include "compare/case/case.hpp"
+#include "compare/fields/field_set.hpp"
+#include "compare/fields/silo_analysis.hpp"
 #include "compare/io/progress.hpp"
 #include "dem/discharge_run.hpp"
 
@@ -20,8 +22,24 @@ void validate(const Case& c);
 // paper's units (eta_n in m sqrt(g/d), m the mean grain mass).
 nlohmann::json derived_quantities(const Case& c);
 
+// A scalar with its standard error over the replicas it was measured in (runs, or the blocks of a
+// single run); replicas where it is undefined (NaN) are left out and counted.
+struct ScalarEstimate {
+  double value = 0, stderr_value = 0;
+  std::size_t replicas = 0;
+};
+
+struct EnsembleFields {
+  FieldSet fields;                          // ensemble-averaged, with stderr over replicas
+  std::vector<double> base_stress, base_stress_stderr;  // sigma_yy^b(x) at the column centres
+  SiloAnalysis analysis;                    // from the averaged fields
+  ScalarEstimate y_t_axis, sigma_yy_base_mean, sigma_yy_at_y_t_axis, phi_bulk;
+  std::string replicas;                     // "runs" or "blocks of one run"
+};
+
 struct EnsembleResult {
   std::vector<RunResult> runs;
+  EnsembleFields fields;
   double mass_flow_rate = 0, mass_flow_rate_stderr = 0;
   std::string stderr_method;
   double phi0 = 0, phi0_stderr = 0;
@@ -34,9 +52,15 @@ struct EnsembleResult {
 // seed, so the result does not depend on jobs).
 EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress);
 
+// Ensemble fields from the runs' coarse-graining sums (numerators and denominators summed over
+// snapshots and runs, then divided); errors from the spread over runs, or over the blocks of
+// dem.block_time when there is one run.
+EnsembleFields ensemble_fields(const Case& c, const std::vector<RunResult>& runs);
+
 nlohmann::json summary_json(const Case& c, const EnsembleResult& e);
 
-// Writes out_dir/dem/summary.json atomically.
-void write_summary(const std::filesystem::path& out_dir, const nlohmann::json& summary);
+// Writes out_dir/dem/summary.json and out_dir/dem/fields.h5 (+ fields.xmf) atomically.
+void write_outputs(const std::filesystem::path& out_dir, const Case& c, const EnsembleResult& e,
+                   const nlohmann::json& summary);
 
 }  // namespace silo::dem

@@ -73,8 +73,7 @@ double settle(SiloSystem& s, const Case& c, bool& settled, Progress* progress,
   return s.time() - t0;
 }
 
-RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progress,
-                        const SampleHook& on_sample) {
+RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progress) {
   const auto wall0 = Clock::now();
   RunResult res;
   res.run_index = run_index;
@@ -117,13 +116,15 @@ RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progres
   const auto per_block = static_cast<std::size_t>(
       std::max<long long>(1, std::llround(c.dem.block_time / c.dem.sample_interval)));
   double total_mass = 0;
+  const FieldGrid grid = coarse_graining_grid(c);
   for (long long k = 0; k < samples; ++k) {
-    s.advance(c.dem.sample_interval);
+    if (k % static_cast<long long>(per_block) == 0) res.field_blocks.emplace_back(grid);
+    s.advance_and_record(c.dem.sample_interval);
+    accumulate_snapshot(s, res.field_blocks.back());
     const double m = s.take_outflow_mass();
     total_mass += m;
     res.sample_time.push_back(s.time());
     res.sample_outflow_rate.push_back(m / c.dem.sample_interval);
-    if (on_sample) on_sample(s);
     report("average", s.time() - res.window_start, c.dem.average_time);
   }
   res.window_end = s.time();

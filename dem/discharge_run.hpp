@@ -3,12 +3,12 @@
 #pragma once
 
 #include <cstdint>
-#include <functional>
 #include <string>
 #include <vector>
 
 #include "compare/case/case.hpp"
 #include "compare/io/progress.hpp"
+#include "dem/coarse_graining.hpp"
 #include "dem/silo_system.hpp"
 
 namespace silo::dem {
@@ -28,6 +28,9 @@ struct RunResult {
   std::vector<double> block_rates;
   double drift_z = 0;              // (second-half mean - first-half mean) / combined stderr
   std::vector<double> sample_time, sample_outflow_rate;  // per sample interval
+  // Coarse-graining sums of the steady window, one per block of block_time (the last block may
+  // hold fewer snapshots); their total is the run's contribution to the ensemble fields.
+  std::vector<CoarseSums> field_blocks;
   std::int64_t steps = 0, discharge_steps = 0, reinserted = 0, neighbor_builds = 0;
   double wall_seconds = 0, discharge_wall_seconds = 0;
   std::vector<std::string> warnings;
@@ -39,11 +42,7 @@ std::uint64_t run_seed(std::int64_t base_seed, std::int64_t run_index);
 // by their part inside (exact except where a disk straddles a box corner).
 double packing_fraction_in_box(const Particles& p, double x0, double x1, double y0, double y1);
 
-// Called at every sample of the steady window (issue 3 hangs coarse graining here).
-using SampleHook = std::function<void(const SiloSystem&)>;
-
-RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progress,
-                        const SampleHook& on_sample = {});
+RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progress);
 
 // Settles a freshly filled system with the orifice closed (shared by runs and the benchmark).
 // Returns the time used; `settled` tells whether the energy criterion was met.

@@ -57,6 +57,14 @@ void SiloSystem::advance(double duration) {
   for (std::int64_t k = 0; k < n; ++k) step();
 }
 
+void SiloSystem::advance_and_record(double duration) {
+  const auto n = static_cast<std::int64_t>(std::llround(duration / dt_));
+  for (std::int64_t k = 0; k + 1 < n; ++k) step();
+  record_next_ = true;
+  step();
+  record_next_ = false;
+}
+
 // Velocity Verlet: half kick, drift, forces at the new positions (with the half-step velocities
 // in the dashpots), half kick. The drift loop also tracks the largest displacement since the last
 // list build, the mass crossing y = 0 and grains that have left, so the state is read once.
@@ -99,7 +107,8 @@ void SiloSystem::step() {
   }
   const bool park_expired = !parked_.empty() && steps_ - first_park_step_ >= kMaxParkSteps;
   if (rebuild_due_ || park_expired || max_d2 > 0.25 * skin_ * skin_) rebuild();
-  compute_forces();
+  if (record_next_) compute_forces<true>();
+  else compute_forces<false>();
   double* __restrict fx2 = p_.fx.data();
   double* __restrict fy2 = p_.fy.data();
   double* __restrict tq2 = p_.torque.data();
@@ -170,6 +179,8 @@ void SiloSystem::rebuild() {
 
 // Pair forces over the half list. Cost per listed pair: ~12 flops for the rejection test; a contact
 // adds a sqrt, a division and ~40 flops. The list is re-sorted by cell, so j is mostly near i.
+// kRecord (once per field sample) also stores each contact force for the coarse graining.
+template <bool kRecord>
 void SiloSystem::compute_forces() {
   const std::size_t n = p_.size();
   const double* __restrict x = p_.x.data();
@@ -191,6 +202,7 @@ void SiloSystem::compute_forces() {
     tq[i] = 0;
   }
   const ContactLaw law = pair_law_;
+  if constexpr (kRecord) pair_records_.clear();
   for (std::size_t i = 0; i < n; ++i) {
     const double xi = x[i], yi = y[i], ri = r[i], vxi = vx[i], vyi = vy[i], wi = w[i];
     double fxi = 0, fyi = 0, tqi = 0;
@@ -213,21 +225,29 @@ void SiloSystem::compute_forces() {
       fx[j] -= fcx;
       fy[j] -= fcy;
       tq[j] -= r[j] * f.ft;
+      if constexpr (kRecord)
+        pair_records_.push_back({static_cast<std::uint32_t>(i), j, fcx, fcy});
     }
     fx[i] += fxi;
     fy[i] += fyi;
     tq[i] += tqi;
   }
-  wall_forces();
+  wall_forces<kRecord>();
 }
+
+template void SiloSystem::compute_forces<true>();
+template void SiloSystem::compute_forces<false>();
 
 // Wall contacts of the grains near a wall: the same law with m_eff = m_i. n points from the wall
 // (or corner) into the grain, t = (-n_y, n_x); the wall is at rest.
+template <bool kRecord>
 void SiloSystem::wall_forces() {
   loads_ = {};
+  if constexpr (kRecord) wall_records_.clear();
   const double half = geometry_.half_width(), half_d = geometry_.half_orifice();
   const bool closed = geometry_.closed;
-  auto apply = [&](std::uint32_t i, double delta, double nx, double ny, double& load) {
+  auto apply = [&](std::uint32_t i, double delta, double nx, double ny, double& load,
+                   WallKind kind) {
     const double vn = p_.vx[i] * nx + p_.vy[i] * ny;
     const double vt = -p_.vx[i] * ny + p_.vy[i] * nx - p_.radius[i] * p_.omega[i];
     const ContactForce f = contact_force(wall_law_, delta, vn, vt, p_.wall_eta[i]);
@@ -236,13 +256,18 @@ void SiloSystem::wall_forces() {
     p_.fy[i] += fcy;
     p_.torque[i] -= p_.radius[i] * f.ft;
     load += fcy;
+    if constexpr (kRecord) {
+      // The contact point lies on the wall, a distance r - delta from the centre along -n.
+      const double reach = p_.radius[i] - delta;
+      wall_records_.push_back({i, kind, p_.x[i] - reach * nx, p_.y[i] - reach * ny, fcx, fcy});
+    }
   };
   for (const std::uint32_t i : list_.near_wall) {
     const double xi = p_.x[i], yi = p_.y[i], ri = p_.radius[i];
-    if (const double d = ri - (xi + half); d > 0) apply(i, d, 1, 0, loads_.side_fy);
-    if (const double d = ri - (half - xi); d > 0) apply(i, d, -1, 0, loads_.side_fy);
+    if (const double d = ri - (xi + half); d > 0) apply(i, d, 1, 0, loads_.side_fy, WallKind::side);
+    if (const double d = ri - (half - xi); d > 0) apply(i, d, -1, 0, loads_.side_fy, WallKind::side);
     if (closed || (std::fabs(xi) >= half_d && yi > 0)) {
-      if (const double d = ri - yi; d > 0 && yi > 0) apply(i, d, 0, 1, loads_.base_fy);
+      if (const double d = ri - yi; d > 0 && yi > 0) apply(i, d, 0, 1, loads_.base_fy, WallKind::base);
       continue;
     }
     // Open orifice: the nearest point of the base is one of the corners (+-D/2, 0).
@@ -251,7 +276,7 @@ void SiloSystem::wall_forces() {
     const double d2 = dx * dx + dy * dy;
     if (d2 < ri * ri && d2 > 0) {
       const double dist = std::sqrt(d2);
-      apply(i, ri - dist, dx / dist, dy / dist, loads_.corner_fy);
+      apply(i, ri - dist, dx / dist, dy / dist, loads_.corner_fy, WallKind::corner);
     }
   }
 }

@@ -25,6 +25,19 @@ struct WallLoads {
   double side_fy = 0;     // vertical (friction) force of the side walls
 };
 
+// A contact force of the last recorded step: on grain i from j (pairs) or from a wall, acting at
+// the contact point (px, py). For pairs the branch runs from grain j's centre to grain i's.
+enum class WallKind : unsigned char { side, base, corner };
+struct PairContactRecord {
+  std::uint32_t i, j;
+  double fx, fy;
+};
+struct WallContactRecord {
+  std::uint32_t i;
+  WallKind kind;
+  double px, py, fx, fy;
+};
+
 struct SiloGeometry {
   double width = 40, orifice = 14;
   bool closed = true;  // the orifice is shut (filling, settling, or orifice = 0)
@@ -47,6 +60,14 @@ class SiloSystem {
 
   void step();                         // one velocity Verlet step of dt
   void advance(double duration);       // whole steps covering `duration`
+  // Like advance, but the last step records every contact force it applied (for coarse
+  // graining); the records stay valid until the next step or rebuild.
+  void advance_and_record(double duration);
+  const std::vector<PairContactRecord>& pair_contacts() const { return pair_records_; }
+  const std::vector<WallContactRecord>& wall_contacts() const { return wall_records_; }
+  // Re-sorts and rebuilds the neighbour list now. Forces are carried along, so the trajectory is
+  // unchanged up to summation order; a checkpoint written right after it restarts exactly.
+  void rebuild_now() { rebuild(); }
   // Opens the orifice (orifice 0 stays shut) and fixes the reinsertion band just above the settled
   // pile, so reinsertion keeps the fill height at its initial value.
   void open_orifice();
@@ -75,7 +96,10 @@ class SiloSystem {
   }
 
  private:
+  template <bool kRecord>
   void compute_forces();
+  void compute_forces() { compute_forces<false>(); }
+  template <bool kRecord>
   void wall_forces();
   void park(std::size_t i);
   void reinsert_parked();
@@ -95,6 +119,9 @@ class SiloSystem {
   double gravity_x_ = 0, gravity_y_ = -1;
   bool rebuild_due_ = true;
   std::mt19937_64 rng_;
+  bool record_next_ = false;
+  std::vector<PairContactRecord> pair_records_;
+  std::vector<WallContactRecord> wall_records_;
 };
 
 }  // namespace silo::dem

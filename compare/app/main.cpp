@@ -45,7 +45,10 @@ void print_dem_summary(const nlohmann::json& s) {
   std::cout << "DEM: mass flow rate " << s["mass_flow_rate"].get<double>() << " +- "
             << s["mass_flow_rate_stderr"].get<double>() << " rho g^1/2 d^3/2 (" << s["runs"]
             << " run(s), " << s["n_particles"] << " grains), phi0 " << s["phi0"].get<double>()
-            << ", " << s["particle_steps_per_second"].get<double>() << " particle-steps/s\n";
+            << ", " << s["particle_steps_per_second"].get<double>() << " particle-steps/s\n"
+            << "     y_t0 " << s["y_t_axis"] << " +- " << s["y_t_axis_stderr"] << ", sigma_yy(y_t0) "
+            << s["sigma_yy_at_y_t_axis"] << ", base stress " << s["sigma_yy_base_mean"]
+            << ", phi_bulk " << s["phi_bulk"] << "\n";
   for (const auto& w : s["warnings"]) std::cerr << "warning: " << w.get<std::string>() << "\n";
 }
 
@@ -53,10 +56,10 @@ nlohmann::json run_dem(const silo::Case& c, const std::filesystem::path& dir, in
   silo::Progress progress(std::cerr);
   const auto ensemble = silo::dem::run_ensemble(c, jobs, &progress);
   auto summary = silo::dem::summary_json(c, ensemble);
-  silo::dem::write_summary(dir, summary);
+  silo::dem::write_outputs(dir, c, ensemble, summary);
   silo::write_file_atomically(dir / "case.toml", silo::case_to_toml(c));
   print_dem_summary(summary);
-  std::cout << "wrote " << (dir / "dem" / "summary.json").string() << "\n";
+  std::cout << "wrote " << (dir / "dem" / "summary.json").string() << " and fields.h5\n";
   return summary;
 }
 

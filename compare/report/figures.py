@@ -83,7 +83,7 @@ def _sides_with(res: Result, name: str) -> list[Side]:
 
 
 def _side_note(side: Side, name: str) -> str:
-    return f"{side.label}: field '{name}' missing in {side.fields.path}"
+    return f"{side.label}: field '{name}' missing in {side.name}/{side.fields.path.name}"
 
 
 # ---- Fig. 2: velocity field and profiles ---------------------------------------------------------
@@ -92,10 +92,10 @@ def fig2(res: Result, out: Path) -> Figure | str:
     sides = _sides_with(res, "vy")
     notes = _absent_notes(res) + [_side_note(s, "vy") for s in res.field_sides() if s not in sides]
     if not sides:
-        return "Fig. 2 (velocity) not drawn: no side has a vy field. " + " ".join(notes)
+        return "Fig. 2 (velocity) not drawn: no side has a vy field. "
     n = len(sides)
     fig = plt.figure(figsize=(3.4 * n + 6.4, 5.6))
-    gs = fig.add_gridspec(1, n + 3, width_ratios=[1] * n + [0.07, 0.5, 1.6], wspace=0.12)
+    gs = fig.add_gridspec(1, n + 3, width_ratios=[1] * n + [0.07, 0.5, 1.6], wspace=0.2)
     near = [np.abs(s.fields.get("vy"))[_near_rows(s.fields, Y_NEAR), :] for s in sides]
     vmax = finite_range(*near, hi_q=99.5)[1]
     xr = ft.profile_positions(res.orifice)
@@ -146,7 +146,7 @@ def fig3(res: Result, out: Path) -> Figure | str:
              or ft.dvy_dy(s.fields) is not None]
     notes = _absent_notes(res)
     if not sides:
-        return "Fig. 3 (inertial number, shear rate) not drawn: no side has the fields. " + " ".join(notes)
+        return "Fig. 3 (inertial number, shear rate) not drawn: no side has the fields. "
     n = len(sides)
     fig = plt.figure(figsize=(3.4 * n + 6.0, 10.5))
     gs = fig.add_gridspec(2, n + 3, width_ratios=[1] * n + [0.07, 0.55, 1.6], hspace=0.3, wspace=0.3)
@@ -233,7 +233,7 @@ def fig4(res: Result, out: Path) -> Figure | str:
             if src.startswith("computed"):
                 notes.append(f"{s.label}: y_t(x) {src}")
     if not tables:
-        return "Fig. 4 (transition point) not drawn: no y_t(x) on either side. " + " ".join(notes)
+        return "Fig. 4 (transition point) not drawn: no y_t(x) on either side. "
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for k, (s, t) in enumerate(tables):
         c = COLOURS[k]
@@ -300,7 +300,7 @@ def fig5(res: Result, out: Path) -> Figure | str:
                     label=f"{s.label}: mean base {fmt(m)}" + (f" ± {fmt(e, 2)}" if math.isfinite(e) else ""))
     if not drawn:
         plt.close(fig)
-        return "Fig. 5 (stress at y_t and at the base) not drawn: no stress data. " + " ".join(notes)
+        return "Fig. 5 (stress at y_t and at the base) not drawn: no stress data. "
     if math.isfinite(D):
         for x in (-0.5 * D, 0.5 * D):
             ax.axvline(x, color="k", ls="--", lw=0.8)
@@ -323,7 +323,7 @@ def fig_diff(res: Result, out: Path) -> Figure | str:
     dem, con = res.dem.fields, res.continuum.fields
     if dem is None or con is None:
         return ("Difference maps (continuum minus DEM) not drawn: they need both sides' fields. "
-                + " ".join(_absent_notes(res)))
+               )
     notes = []
     if not con.same_grid(dem):
         notes.append("continuum fields interpolated (bilinear) onto the DEM grid")
@@ -344,8 +344,13 @@ def fig_diff(res: Result, out: Path) -> Figure | str:
         if not con.same_grid(dem):
             b = ft.resample(con, b, dem)
         d = b - a
+        if not np.isfinite(d).any():
+            missing_text(ax, f"{name}: no cell where both sides are defined")
+            cax.set_axis_off()
+            notes.append(f"{name}: the difference is undefined everywhere (NaN on one side)")
+            continue
         lim = finite_range(np.abs(d), hi_q=99.0)[1]
-        im = _map(ax, dem, d, ymax=math.inf, cmap="RdBu_r", vmin=-lim, vmax=lim)
+        im = _map(ax, dem, d, ymax=math.inf, left=k == 0, cmap="RdBu_r", vmin=-lim, vmax=lim)
         _central_domain(ax, res, label=False)
         fin = d[np.isfinite(d)]
         rms = float(np.sqrt(np.mean(fin ** 2))) if fin.size else math.nan
@@ -359,6 +364,8 @@ def fig_diff(res: Result, out: Path) -> Figure | str:
                   "faster continuum outflow.", notes)
 
 
+FILES = ("fig2_velocity.png", "fig3_inertial_shear.png", "fig4_transition_point.png",
+           "fig5_stress_transition_base.png", "diff_vy_pressure.png")
 FIGURES = (fig2, fig3, fig4, fig5, fig_diff)
 
 
@@ -370,6 +377,10 @@ def make_figures(res: Result, out: Path) -> tuple[list[Figure], list[str]]:
     for make in FIGURES:
         r = make(res, out)
         (written if isinstance(r, Figure) else skipped).append(r)
+    drawn = {Path(f.path).name for f in written}
+    for name in FILES:  # a figure not drawn this time must not survive from an earlier run
+        if name not in drawn and (out / name).exists():
+            (out / name).unlink()
     return written, skipped
 
 

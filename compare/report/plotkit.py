@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import math
+import textwrap
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -64,7 +65,8 @@ def save(fig, path: Path) -> Path:
 def missing_text(ax, text: str) -> None:
     """Blank panel with a note saying what is missing."""
     ax.set_axis_off()
-    ax.text(0.5, 0.5, text, ha="center", va="center", wrap=True, fontsize=10, color="#a00000",
+    text = "\n".join(textwrap.wrap(text, 30, break_long_words=True))
+    ax.text(0.5, 0.5, text, ha="center", va="center", fontsize=9, color="#a00000",
             transform=ax.transAxes, bbox={"fc": "#fff4f4", "ec": "#a00000"})
 
 

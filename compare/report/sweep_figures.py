@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import numpy as np  # noqa: E402
 
 import fieldtools as ft  # noqa: E402
-from plotkit import Figure, finite_range, fmt, footnote, missing_text, plt, save  # noqa: E402
+from plotkit import Figure, fmt, footnote, missing_text, plt, save  # noqa: E402
 from siloflow_io import SIDE_LABEL, SIDES, NotAResultDir, Sweep, load_sweep, num, value_err  # noqa: E402
 
 S_LABEL = r"$\sigma_{yy}$ [$\rho g d$]"
@@ -142,7 +142,7 @@ def _key_num(e: dict, *names) -> float:
 
 # ---- Fig. 6: y_t(x) for each H, Janssen ----------------------------------------------------------
 
-def _profiles_panel(ax, data, arm, by, key, scale=None, label_fmt="{}"):
+def _profiles_panel(ax, arm, by, key, label_fmt="{}"):
     """Profiles table[key](x) of the points in `arm` (side -> rows), one colour per `by` value."""
     cmap = colours([d[by] for rows in arm.values() for d in rows])
     drawn = False
@@ -151,12 +151,7 @@ def _profiles_panel(ax, data, arm, by, key, scale=None, label_fmt="{}"):
             t = d["transition"]
             if t is None or key not in t:
                 continue
-            y = np.abs(np.asarray(t[key], float)) if key != "y_t" else np.asarray(t[key], float)
-            if scale is not None:
-                s = scale(d)
-                if not (math.isfinite(s) and s > 0):
-                    continue
-                y = y / s
+            y = np.asarray(t[key], float)
             ax.plot(t["x"], y, color=cmap[d[by]], ls=LS[side], marker="o" if side == "dem" else None,
                     ms=3, lw=1.0 if side == "dem" else 1.5,
                     label=f"{SIDE_LABEL[side]} {label_fmt.format(fmt(d[by]))}")
@@ -193,7 +188,7 @@ def fig6(sw: Sweep, data, out: Path) -> Figure | str:
         return "Fig. 6 (Janssen) not drawn: the sweep has no orifice with two or more fill heights."
     notes = []
     fig, axes = plt.subplots(1, 3, figsize=(16, 5))
-    if not _profiles_panel(axes[0], data=None, arm=arm, by="H", key="y_t", label_fmt="H = {}"):
+    if not _profiles_panel(axes[0], arm, by="H", key="y_t", label_fmt="H = {}"):
         missing_text(axes[0], "no y_t(x) profiles")
     else:
         axes[0].set_ylabel(r"$y_t$ / d")
@@ -240,7 +235,7 @@ def fig6(sw: Sweep, data, out: Path) -> Figure | str:
                     notes.append(f"{SIDE_LABEL[side]}: Janssen fit '{part}' incomplete in fits.json")
         ax.set_xlabel("H / d")
         ax.set_ylabel(S_LABEL)
-        ax.set_xlim(left=0)
+        ax.set_xlim(0, 1.08 * np.nanmax(H))
         ax.set_ylim(bottom=0)
         ax.legend(fontsize=7)
         ax.set_title(f"({tag}) {SIDE_LABEL[side]}: normal stress against fill height (D = {fmt(D)})\n"
@@ -337,7 +332,7 @@ def fig8(sw: Sweep, data, out: Path) -> Figure | str:
         if not any_pt:
             ins.text(0.5, 0.5, "no fits", ha="center", va="center", transform=ins.transAxes, fontsize=7)
     arm = {s: subset(rows, "H", H0, "D") for s, rows in data.items()}
-    if _profiles_panel(axes[1], None, arm, by="D", key="y_t", label_fmt="D = {}"):
+    if _profiles_panel(axes[1], arm, by="D", key="y_t", label_fmt="D = {}"):
         axes[1].set_ylabel(r"$y_t$ / d")
         axes[1].set_ylim(bottom=0)
         axes[1].legend(fontsize=7, ncol=2)
@@ -489,6 +484,8 @@ def fig11(sw: Sweep, data, out: Path) -> Figure | str:
                   "by sqrt(g y_t0). The paper finds the collapse with sqrt(g y_t).", [])
 
 
+FILES = ("fig6_janssen.png", "fig7_mf_vs_stress.png", "fig8_beverloo.png", "fig9_vs_orifice.png",
+           "fig10_velocity_scaling.png", "fig11_delta_v_scaling.png")
 FIGURES = (fig6, fig7, fig8, fig9, fig10, fig11)
 
 
@@ -500,6 +497,10 @@ def make_sweep_figures(sw: Sweep, out: Path) -> tuple[list[Figure], list[str]]:
     for make in FIGURES:
         r = make(sw, data, out)
         (written if isinstance(r, Figure) else skipped).append(r)
+    drawn = {Path(f.path).name for f in written}
+    for name in FILES:  # a figure not drawn this time must not survive from an earlier run
+        if name not in drawn and (out / name).exists():
+            (out / name).unlink()
     return written, skipped
 
 

@@ -3,3 +3,4 @@ siloflow_add_test(test_dem_contact SOURCES test_contact_verification.cpp LABELS 
 siloflow_add_test(test_dem_silo SOURCES test_silo_balances.cpp LABELS verify;case LIBS silo::dem)
 siloflow_add_test(test_case_validation SOURCES test_case_validation.cpp LABELS unit LIBS silo::dem)
 add_dependencies(test_case_validation siloflow)  # the command-line test runs the program
+siloflow_add_test(test_dem_coarse_graining SOURCES test_coarse_graining.cpp LABELS verify LIBS silo::dem)

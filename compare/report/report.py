@@ -1,0 +1,366 @@
+#!/usr/bin/python3
+"""Self-contained HTML report of a siloflow result or sweep directory.
+
+    report.py DIR_OR_SWEEPDIR
+
+For a result directory (case.toml, dem/, continuum/, compare/) it draws the figures of figures.py
+into DIR/figures and writes DIR/report.html: the case as run, the table of compared numbers from
+compare/summary.json, the figures, and a note for everything missing. For a sweep directory
+(sweep.json) it draws the figures of sweep_figures.py, and those of figures.py for one
+representative point, and writes SWEEPDIR/report.html with the points, the fits and the sweep's
+compared numbers. The PNGs are embedded (base64), the CSS is inline: the file stands alone.
+Exit code 2 when the path is neither kind of directory.
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import datetime as _dt
+import html
+import math
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import figures as single_figures  # noqa: E402
+import sweep_figures  # noqa: E402
+from plotkit import Figure  # noqa: E402
+from siloflow_io import (COMPARED, SIDES, NotAResultDir, Result, Sweep, compared_rows, is_result_dir,  # noqa: E402
+                         is_sweep_dir, load_result, load_sweep, num, value_err, write_atomically)
+
+UNITS = {
+    "mass_flow_rate": "rho g^1/2 d^3/2", "y_t_axis": "d", "sigma_yy_base_mean": "rho g d",
+    "sigma_yy_at_y_t_axis": "rho g d", "phi_bulk": "1", "C_prime": "1", "k": "d", "K_base": "1",
+    "K_transition": "1",
+}
+MEANING = {
+    "mass_flow_rate": "mass flow rate m_f",
+    "y_t_axis": "transition point on the axis y_t0",
+    "sigma_yy_base_mean": "mean base normal stress (3 d clear of corners and walls)",
+    "sigma_yy_at_y_t_axis": "normal stress sigma_yy at (0, y_t0)",
+    "phi_bulk": "bulk packing fraction",
+    "C_prime": "Beverloo C'", "k": "Beverloo k", "K_base": "Janssen K at the base",
+    "K_transition": "Janssen K at the transition point",
+}
+
+CSS = """
+body{font-family:system-ui,-apple-system,"Segoe UI",Helvetica,Arial,sans-serif;margin:0 auto;max-width:1200px;
+padding:1em 2em;color:#222;line-height:1.4}
+h1{font-size:1.6em;border-bottom:2px solid #345;padding-bottom:.2em}h2{font-size:1.25em;margin-top:1.6em;
+color:#234}table{border-collapse:collapse;margin:.6em 0;font-size:.92em}th,td{border:1px solid #bbb;
+padding:.25em .6em;text-align:right}th{background:#e8eef4}td.l,th.l{text-align:left}tr:nth-child(even){background:#f7f9fb}
+.yes{color:#0a6b2a;font-weight:600}.no{color:#b00020;font-weight:600}.na{color:#777}
+.notes{background:#fff4f4;border:1px solid #d99;padding:.5em 1em;border-radius:4px}
+.ok{background:#f2faf3;border:1px solid #9c9;padding:.5em 1em;border-radius:4px}
+pre{background:#f5f5f5;border:1px solid #ddd;padding:.6em;overflow-x:auto;font-size:.85em}
+figure{margin:1.2em 0;border-top:1px solid #ddd;padding-top:.6em}figure img{max-width:100%;height:auto}
+figcaption{font-size:.9em;color:#333;margin-top:.3em}.small{font-size:.85em;color:#555}
+details{margin:.4em 0}summary{cursor:pointer}
+"""
+
+
+# ---- formatting ----------------------------------------------------------------------------------
+
+def esc(text) -> str:
+    return html.escape(str(text), quote=True)
+
+
+def fmt_num(v: float, sig: int = 4) -> str:
+    if v is None or not math.isfinite(v):
+        return "n/a"
+    return f"{v:.{sig}g}"
+
+
+def fmt_pm(v: float, e: float) -> str:
+    """value ± error, the value rounded to the error's second significant digit."""
+    if v is None or not math.isfinite(v):
+        return "n/a"
+    if e is None or not math.isfinite(e) or e <= 0:
+        return fmt_num(v)
+    decimals = max(0, 1 - int(math.floor(math.log10(e))))
+    return f"{v:.{decimals}f} ± {e:.{decimals}f}"
+
+
+def agree_cell(a) -> str:
+    if a is True:
+        return '<td class="yes">yes</td>'
+    if a is False:
+        return '<td class="no">no</td>'
+    return '<td class="na">n/a</td>'
+
+
+def table(headers: list[str], rows: list[list[str]], left: int = 1) -> str:
+    """rows hold ready HTML cells (strings starting with <td) or plain text."""
+    out = ["<table><tr>" + "".join(f'<th class="l">{esc(h)}</th>' if k < left else f"<th>{esc(h)}</th>"
+                                   for k, h in enumerate(headers)) + "</tr>"]
+    for r in rows:
+        cells = []
+        for k, c in enumerate(r):
+            if isinstance(c, str) and c.startswith("<td"):
+                cells.append(c)
+            else:
+                cells.append(f'<td class="l">{esc(c)}</td>' if k < left else f"<td>{esc(c)}</td>")
+        out.append("<tr>" + "".join(cells) + "</tr>")
+    return "\n".join(out) + "</table>"
+
+
+def notes_box(notes: list[str]) -> str:
+    notes = [n for n in dict.fromkeys(notes) if n]
+    if not notes:
+        return '<div class="ok">Nothing is missing: both sides, the comparison and every figure are present.</div>'
+    items = "".join(f"<li>{esc(n)}</li>" for n in notes)
+    return f'<div class="notes"><b>Missing or incomplete</b><ul>{items}</ul></div>'
+
+
+def embed(fig: Figure) -> str:
+    data = base64.b64encode(Path(fig.path).read_bytes()).decode("ascii")
+    extra = "".join(f"<br><span class='no'>{esc(n)}</span>" for n in fig.notes)
+    return (f'<figure id="{esc(Path(fig.path).stem)}"><h3>{esc(fig.title)}</h3>'
+            f'<img alt="{esc(fig.title)}" src="data:image/png;base64,{data}">'
+            f"<figcaption>{esc(fig.caption)} <span class='small'>({esc(Path(fig.path).name)})</span>{extra}"
+            "</figcaption></figure>")
+
+
+def page(title: str, body: list[str]) -> str:
+    stamp = _dt.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
+    return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            f"<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>{esc(title)}</title>"
+            f"<style>{CSS}</style></head><body>\n<h1>{esc(title)}</h1>\n"
+            f"<p class=\"small\">Generated {esc(stamp)} by compare/report/report.py. Units: lengths in the "
+            "mean grain diameter d, velocities in sqrt(g d), stresses in rho g d, mass flow rates in "
+            "rho g^1/2 d^3/2 (rho the grains' areal density). DEM: discrete element reference; continuum: "
+            "the mu(I) solver on the same silo.</p>\n" + "\n".join(body) + "\n</body></html>\n")
+
+
+# ---- compared numbers ----------------------------------------------------------------------------
+
+def compare_table(compare: dict | None, sides: dict | None, notes: list[str], where: str) -> str:
+    rows = compared_rows(compare)
+    if rows:
+        body = []
+        for r in rows:
+            base = r["name"].split(" / ")[-1]
+            body.append([r["name"], MEANING.get(base, ""), UNITS.get(base, ""), fmt_pm(r["dem"], r["dem_err"]),
+                         fmt_pm(r["continuum"], r["continuum_err"]), fmt_num(r["ratio"], 3), agree_cell(r["agree"])])
+        return table(["quantity", "meaning", "unit", "DEM ± err", "continuum ± err", "ratio cont/DEM", "agree"],
+                     body, left=3)
+    if isinstance(compare, dict):
+        notes.append(f"{where}/compare/summary.json holds no compared quantities")
+    if not sides:
+        return "<p class='no'>No compared numbers: compare/summary.json is missing.</p>"
+    body = []
+    for q in COMPARED + ("phi_bulk",):
+        dv, de = sides["dem"].number(q)
+        cv, ce = sides["continuum"].number(q)
+        ratio = cv / dv if math.isfinite(dv) and math.isfinite(cv) and dv != 0 else math.nan
+        body.append([q, MEANING.get(q, ""), UNITS.get(q, ""), fmt_pm(dv, de), fmt_pm(cv, ce), fmt_num(ratio, 3),
+                     agree_cell(None)])
+    return ("<p class='no'>compare/summary.json is missing: the numbers below come from the two "
+            "summary.json files; no agreement test was made.</p>"
+            + table(["quantity", "meaning", "unit", "DEM ± err", "continuum ± err", "ratio cont/DEM", "agree"],
+                    body, left=3))
+
+
+def side_details(res: Result) -> str:
+    keys = [("runs", "runs"), ("n_particles", "grains"), ("phi0", "phi0"), ("phi_bulk", "phi_bulk"),
+            ("converged", "converged"), ("steps", "steps"), ("wall_seconds", "wall time [s]")]
+    rows = []
+    for key, label in keys:
+        vals = []
+        for side in SIDES:
+            s = res.sides[side].summary or {}
+            v = s.get(key)
+            if isinstance(v, bool) or v is None or isinstance(v, str):
+                vals.append("n/a" if v is None else str(v))
+            else:
+                vals.append(fmt_pm(*value_err(s, key)))
+        if any(v != "n/a" for v in vals):
+            rows.append([label] + vals)
+    for side in SIDES:
+        w = (res.sides[side].summary or {}).get("warnings")
+        if isinstance(w, list) and w:
+            rows.append([f"{side} warnings", "; ".join(map(str, w[:5])) + (" ..." if len(w) > 5 else ""), ""])
+    return table(["", "DEM", "continuum"], rows) if rows else "<p class='na'>no run details in the summaries</p>"
+
+
+def presence(res: Result) -> str:
+    cells = []
+    for s in SIDES:
+        side = res.sides[s]
+        ok = side.present
+        what = ("summary" if side.summary is not None else "") + (" + fields" if side.fields is not None else "")
+        cells.append(f"<span class='{'yes' if ok else 'no'}'>{esc(side.label)}: "
+                     f"{esc(what.strip(' +') if ok else 'MISSING')}</span>")
+    cmp_ok = res.compare is not None
+    cells.append(f"<span class='{'yes' if cmp_ok else 'no'}'>comparison: {'present' if cmp_ok else 'MISSING'}</span>")
+    return "<p>" + " &nbsp;|&nbsp; ".join(cells) + "</p>"
+
+
+# ---- the two kinds of report ---------------------------------------------------------------------
+
+def result_body(res: Result, figdir: Path, notes: list[str], heading_level: int = 2) -> list[str]:
+    h = f"h{heading_level}"
+    figs, skipped = single_figures.make_figures(res, figdir)
+    notes.extend(res.notes)
+    for s in res.sides.values():
+        notes.extend(s.notes)
+    notes.extend(skipped)
+    case = (f"<pre>{esc(res.case_text)}</pre>" if res.case_text is not None
+            else "<p class='no'>case.toml is missing from the result directory.</p>")
+    return [f"<{h}>Compared numbers</{h}>", compare_table(res.compare, res.sides, notes, str(res.dir)),
+            f"<{h}>Runs</{h}>", side_details(res),
+            f"<{h}>Case as run</{h}>", f"<p class='small'>{esc(res.dir / 'case.toml')}</p>", case,
+            f"<{h}>Figures</{h}>"] + [embed(f) for f in figs] + \
+           [f"<p class='no'>{esc(s)}</p>" for s in skipped]
+
+
+def single_report(path: Path) -> Path:
+    res = load_result(path)
+    notes: list[str] = []
+    body = result_body(res, path / "figures", notes)
+    title = f"siloflow report: {res.case.get('case', {}).get('name') or path.name}"
+    desc = res.case.get("case", {}).get("description")
+    head = [f"<p>Result directory <code>{esc(path.resolve())}</code>"
+            + (f" &mdash; {esc(desc)}" if desc else "") + "</p>",
+            f"<p>Silo: width W = {fmt_num(res.width)} d, orifice D = {fmt_num(res.orifice)} d, fill height "
+            f"H = {fmt_num(res.fill_height)} d; transition point at |dv_y/dy| = {fmt_num(res.critical)} sqrt(g/d).</p>",
+            "<h2>Status</h2>", presence(res), notes_box(notes)]
+    out = path / "report.html"
+    write_atomically(out, page(title, head + body).encode("utf-8"))
+    return out
+
+
+def points_table(sw: Sweep) -> str:
+    rows = []
+    for p in sorted(sw.points, key=lambda p: (p.orifice, p.fill_height)):
+        cells = [fmt_num(p.orifice), fmt_num(p.fill_height)]
+        try:
+            rel = p.dir.relative_to(sw.dir)
+        except ValueError:
+            rel = p.dir
+        cells.append(str(rel))
+        if p.result is None:
+            rows.append(cells + ["<td class='no' colspan='8'>" + esc(p.note or "missing") + "</td>"])
+            continue
+        for q in ("mass_flow_rate", "y_t_axis", "sigma_yy_base_mean", "sigma_yy_at_y_t_axis"):
+            for side in SIDES:
+                s = p.result.sides[side]
+                cells.append(fmt_pm(*s.number(q)) if s.present else "<td class='no'>missing</td>")
+        rows.append(cells)
+    heads = ["D", "H", "dir"] + [f"{q} {s}" for q in ("m_f", "y_t0", "sigma_b mean", "sigma_t0")
+                                 for s in ("DEM", "cont.")]
+    return table(heads, rows, left=3)
+
+
+def fits_tables(fits: dict | None, where: Path) -> str:
+    if not isinstance(fits, dict):
+        return f"<p class='no'>{esc(where / 'compare' / 'fits.json')} is missing: no fits.</p>"
+    out = []
+    rows = []
+    for side in SIDES:
+        for e in sweep_figures.fit_side(fits, "beverloo", side):
+            rows.append([side, fmt_num(sweep_figures._key_num(e, "fill_height", "H")),
+                         fmt_pm(*value_err(e, "C_prime", "C", "Cprime")), fmt_pm(*value_err(e, "k")),
+                         fmt_num(num(e.get("phi0")))])
+    out.append("<h3>Beverloo, m_f = C' phi0 (D - k)^3/2</h3>"
+               + (table(["side", "H", "C'", "k [d]", "phi0"], rows) if rows else "<p class='no'>no Beverloo fits</p>"))
+    rows = []
+    for side in SIDES:
+        for e in sweep_figures.fit_side(fits, "janssen", side):
+            rows.append([side, fmt_num(num(e.get("orifice", e.get("key")))),
+                         fmt_pm(*value_err(e.get("base", {}), "K")), fmt_pm(*value_err(e.get("transition", {}), "K")),
+                         fmt_num(num(e.get("gamma"))), fmt_num(num(e.get("y_t0")))])
+    out.append("<h3>Janssen, sigma_yy = gamma W / (2 mu_w K) (1 - exp(-2 mu_w K z / W))</h3>"
+               + (table(["side", "D", "K base", "K transition", "gamma", "y_t0"], rows) if rows
+                  else "<p class='no'>no Janssen fits</p>"))
+    rows = []
+    for side in SIDES:
+        for e in sweep_figures.fit_side(fits, "velocity_scaling", side):
+            for q in ("v_t", "v_o", "delta_v"):
+                sc = e.get(q) or {}
+                if isinstance(sc, dict):
+                    rows.append([side, q] + [fmt_num(num((sc.get(k) or {}).get("mean_relative_spread")), 3)
+                                             for k in ("sqrt_gD", "sqrt_gy_t")])
+    out.append("<h3>Velocity scaling (mean relative spread of the scaled curves; 0 = perfect collapse)</h3>"
+               + (table(["side", "velocity", "by sqrt(g D)", "by sqrt(g y_t0)"], rows, left=2) if rows
+                  else "<p class='no'>no velocity-scaling numbers</p>"))
+    return "\n".join(out)
+
+
+def representative(sw: Sweep):
+    pts = [p for p in sw.points if p.result is not None]
+    if not pts:
+        return None
+    return min(pts, key=lambda p: (abs(num(p.orifice) - 14.0) if math.isfinite(num(p.orifice)) else 1e9,
+                                   abs(num(p.fill_height) - 250.0) if math.isfinite(num(p.fill_height)) else 1e9))
+
+
+def sweep_report(path: Path) -> Path:
+    sw = load_sweep(path)
+    notes = list(sw.notes)
+    for p in sw.points:
+        for side in (p.result.sides.values() if p.result is not None else []):
+            if not side.present:
+                notes.append(f"point D = {fmt_num(p.orifice)}, H = {fmt_num(p.fill_height)}: "
+                             f"{side.label} results missing")
+            elif side.fields is None:
+                notes.append(f"point D = {fmt_num(p.orifice)}, H = {fmt_num(p.fill_height)}: "
+                             f"{side.label} fields missing (no profiles for this point)")
+    figs, skipped = sweep_figures.make_sweep_figures(sw, path / "figures")
+    notes.extend(skipped)
+    for f in figs:
+        notes.extend(f.notes)
+    body = ["<h2>Status</h2>", None,
+            "<h2>Compared numbers (sweep)</h2>", compare_table(sw.compare, None, notes, str(path)),
+            "<h2>Fits</h2>", fits_tables(sw.fits, path),
+            "<h2>Points</h2>", points_table(sw),
+            "<h2>Sweep figures</h2>"] + [embed(f) for f in figs] + [f"<p class='no'>{esc(s)}</p>" for s in skipped]
+    rep = representative(sw)
+    if rep is not None:
+        pnotes: list[str] = []
+        body += [f"<h2>Representative point: D = {fmt_num(rep.orifice)}, H = {fmt_num(rep.fill_height)}</h2>",
+                 f"<p class='small'>{esc(rep.dir)}</p>"]
+        body += [presence(rep.result)] + result_body(rep.result, rep.dir / "figures", pnotes, heading_level=3)
+        notes.extend(f"representative point: {n}" for n in pnotes)
+    cases = []
+    for p in sw.points:
+        if p.result is not None and p.result.case_text is not None:
+            cases.append(f"<details><summary>D = {fmt_num(p.orifice)}, H = {fmt_num(p.fill_height)} "
+                         f"({esc(p.dir.name)})</summary><pre>{esc(p.result.case_text)}</pre></details>")
+        else:
+            cases.append(f"<p class='no'>D = {fmt_num(p.orifice)}, H = {fmt_num(p.fill_height)}: case.toml missing</p>")
+    body += ["<h2>Cases as run</h2>"] + cases
+    spec = sw.spec if isinstance(sw.spec, dict) else {}
+    extra = {k: v for k, v in spec.items() if k != "points"}
+    if extra:
+        body += ["<h3>sweep.json (besides the points)</h3>", f"<pre>{esc(extra)}</pre>"]
+    body[1] = notes_box(notes)
+    head = [f"<p>Sweep directory <code>{esc(path.resolve())}</code>, {len(sw.points)} points.</p>"]
+    out = path / "report.html"
+    write_atomically(out, page(f"siloflow sweep report: {path.resolve().name}", head + body).encode("utf-8"))
+    return out
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("dir", type=Path, help="result directory or sweep directory")
+    a = p.parse_args(argv)
+    try:
+        if is_sweep_dir(a.dir):
+            out = sweep_report(a.dir)
+        elif is_result_dir(a.dir):
+            out = single_report(a.dir)
+        else:
+            raise NotAResultDir(f"{a.dir} is neither a siloflow result directory (case.toml, dem/, "
+                                "continuum/) nor a sweep directory (sweep.json)")
+    except NotAResultDir as e:
+        print(f"report.py: {e}", file=sys.stderr)
+        return 2
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,142 @@
+#include "dem/coarse_graining.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "compare/fields/derived_fields.hpp"
+
+namespace silo::dem {
+
+FieldGrid coarse_graining_grid(const Case& c) {
+  FieldGrid g;
+  const double w = c.coarse_graining.width;
+  g.nx = static_cast<std::size_t>(std::max(1.0, std::round(c.silo.width / w)));
+  g.dx = c.silo.width / static_cast<double>(g.nx);  // = w when W is a multiple of w
+  g.dy = g.dx;
+  g.ny = static_cast<std::size_t>(std::max(1.0, std::ceil(c.silo.fill_height / g.dy)));
+  g.x0 = -c.silo.width / 2;
+  g.y0 = 0;
+  return g;
+}
+
+CoarseSums::CoarseSums(const FieldGrid& g)
+    : grid(g), cells(kChannels * g.size(), 0.0), base_fy(g.nx, 0.0) {}
+
+void CoarseSums::add(const CoarseSums& other) {
+  for (std::size_t k = 0; k < cells.size(); ++k) cells[k] += other.cells[k];
+  for (std::size_t k = 0; k < base_fy.size(); ++k) base_fy[k] += other.base_fy[k];
+  snapshots += other.snapshots;
+}
+
+namespace {
+
+bool cell_of(const FieldGrid& g, double x, double y, std::size_t& cell) {
+  const double cx = std::floor((x - g.x0) / g.dx), cy = std::floor((y - g.y0) / g.dy);
+  if (cx < 0 || cy < 0 || cx >= static_cast<double>(g.nx) || cy >= static_cast<double>(g.ny))
+    return false;
+  cell = g.index(static_cast<std::size_t>(cx), static_cast<std::size_t>(cy));
+  return true;
+}
+
+void add_branch(CoarseSums& sums, double px, double py, double qx, double qy, double fx,
+                double fy) {
+  // Branch vector r = q - p (from partner or contact point to the grain centre), force f on the
+  // grain: the dyad f (x) r, shared among the cells along the branch.
+  const double rx = qx - px, ry = qy - py;
+  for_each_segment_cell(sums.grid, px, py, qx, qy, [&](std::size_t cell, double frac) {
+    sums.at(kConXX, cell) += frac * fx * rx;
+    sums.at(kConXY, cell) += frac * fx * ry;
+    sums.at(kConYX, cell) += frac * fy * rx;
+    sums.at(kConYY, cell) += frac * fy * ry;
+  });
+}
+
+}  // namespace
+
+void accumulate_snapshot(const SiloSystem& s, CoarseSums& sums) {
+  const Particles& p = s.particles();
+  const FieldGrid& g = sums.grid;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    std::size_t cell;
+    if (!cell_of(g, p.x[i], p.y[i], cell)) continue;
+    const double m = p.mass[i];
+    sums.at(kMass, cell) += m;
+    sums.at(kArea, cell) += m;  // rho = 1: a grain's mass equals its area
+    sums.at(kMomX, cell) += m * p.vx[i];
+    sums.at(kMomY, cell) += m * p.vy[i];
+    sums.at(kKinXX, cell) += m * p.vx[i] * p.vx[i];
+    sums.at(kKinXY, cell) += m * p.vx[i] * p.vy[i];
+    sums.at(kKinYY, cell) += m * p.vy[i] * p.vy[i];
+  }
+  for (const PairContactRecord& c : s.pair_contacts())
+    add_branch(sums, p.x[c.j], p.y[c.j], p.x[c.i], p.y[c.i], c.fx, c.fy);
+  for (const WallContactRecord& c : s.wall_contacts()) {
+    add_branch(sums, c.px, c.py, p.x[c.i], p.y[c.i], c.fx, c.fy);
+    if (c.kind == WallKind::base) {
+      const double bin = std::floor((c.px - g.x0) / g.dx);
+      if (bin >= 0 && bin < static_cast<double>(g.nx)) sums.base_fy[static_cast<std::size_t>(bin)] += c.fy;
+    }
+  }
+  ++sums.snapshots;
+}
+
+FieldSet fields_from_sums(const CoarseSums& sums) {
+  const FieldGrid& g = sums.grid;
+  const std::size_t n = g.size();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double norm = 1.0 / (static_cast<double>(std::max<std::size_t>(sums.snapshots, 1)) * g.dx * g.dy);
+  FieldSet fs;
+  fs.grid = g;
+  auto make = [&](const char* name, const char* unit, const char* description) -> std::vector<double>& {
+    Field& f = fs.fields[name];
+    f.unit = unit;
+    f.description = description;
+    f.value.assign(n, nan);
+    return f.value;
+  };
+  auto& phi = make("phi", "1", "packing fraction (grain area of centres in the cell / cell area)");
+  auto& rho = make("density", "rho", "mass density");
+  auto& vx = make("vx", "sqrt(g d)", "mass-weighted velocity, x");
+  auto& vy = make("vy", "sqrt(g d)", "mass-weighted velocity, y");
+  auto& kxx = make("sigma_k_xx", "rho g d", "kinetic stress xx");
+  auto& kxy = make("sigma_k_xy", "rho g d", "kinetic stress xy");
+  auto& kyy = make("sigma_k_yy", "rho g d", "kinetic stress yy");
+  auto& cxx = make("sigma_c_xx", "rho g d", "contact stress xx");
+  auto& cxy = make("sigma_c_xy", "rho g d", "contact stress xy (symmetric part)");
+  auto& cyy = make("sigma_c_yy", "rho g d", "contact stress yy");
+  auto& sxx = make("sigma_xx", "rho g d", "total stress xx, compressive positive");
+  auto& sxy = make("sigma_xy", "rho g d", "total stress xy");
+  auto& syy = make("sigma_yy", "rho g d", "total stress yy, compressive positive");
+  for (std::size_t c = 0; c < n; ++c) {
+    const double mass = sums.at(kMass, c);
+    phi[c] = sums.at(kArea, c) * norm;
+    rho[c] = mass * norm;
+    cxx[c] = sums.at(kConXX, c) * norm;
+    cxy[c] = 0.5 * (sums.at(kConXY, c) + sums.at(kConYX, c)) * norm;
+    cyy[c] = sums.at(kConYY, c) * norm;
+    if (mass > 0) {
+      vx[c] = sums.at(kMomX, c) / mass;
+      vy[c] = sums.at(kMomY, c) / mass;
+      kxx[c] = sums.at(kKinXX, c) * norm - rho[c] * vx[c] * vx[c];
+      kxy[c] = sums.at(kKinXY, c) * norm - rho[c] * vx[c] * vy[c];
+      kyy[c] = sums.at(kKinYY, c) * norm - rho[c] * vy[c] * vy[c];
+    } else {
+      kxx[c] = kxy[c] = kyy[c] = 0;
+    }
+    sxx[c] = kxx[c] + cxx[c];
+    sxy[c] = kxy[c] + cxy[c];
+    syy[c] = kyy[c] + cyy[c];
+  }
+  add_derived_fields(fs);
+  return fs;
+}
+
+std::vector<double> base_stress_profile(const CoarseSums& sums) {
+  std::vector<double> profile(sums.base_fy.size());
+  const double snapshots = static_cast<double>(std::max<std::size_t>(sums.snapshots, 1));
+  for (std::size_t k = 0; k < profile.size(); ++k)
+    profile[k] = sums.base_fy[k] / (snapshots * sums.grid.dx);
+  return profile;
+}
+
+}  // namespace silo::dem

@@ -1,0 +1,142 @@
+// physics.md section 6, item 8 (coarse-graining exactness) and the static column's base stress.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "dem/coarse_graining.hpp"
+#include "dem/discharge_run.hpp"
+#include "dem/fill.hpp"
+#include "dem_test_support.hpp"
+
+namespace silo::dem {
+namespace {
+
+using testing::GrainInit;
+using testing::make_grains;
+
+TEST(SegmentFractions, SumToOneAndLandInTheCellsCrossed) {
+  FieldGrid g;
+  g.nx = 10;
+  g.ny = 10;
+  g.x0 = -5;
+  g.y0 = 0;
+  g.dx = g.dy = 1;
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-3.5, 3.5), v(1.5, 8.5), len(-1.2, 1.2);  // inside
+  for (int k = 0; k < 2000; ++k) {
+    const double px = u(rng), py = v(rng), qx = px + len(rng), qy = py + len(rng);
+    double sum = 0;
+    for_each_segment_cell(g, px, py, qx, qy, [&](std::size_t, double f) { sum += f; });
+    EXPECT_NEAR(sum, 1.0, 1e-14);
+  }
+  // A segment along a row from the centre of one cell to the next: half in each.
+  std::vector<double> frac(g.size(), 0);
+  for_each_segment_cell(g, 0.5, 2.5, 1.5, 2.5, [&](std::size_t c, double f) { frac[c] += f; });
+  EXPECT_DOUBLE_EQ(frac[g.index(5, 2)], 0.5);
+  EXPECT_DOUBLE_EQ(frac[g.index(6, 2)], 0.5);
+}
+
+Case lattice_case(double width, double height) {
+  Case c = testing::wide_box_case();
+  c.silo.width = width;
+  c.silo.fill_height = height;
+  c.grains.polydispersity = 0;
+  return c;
+}
+
+TEST(SquareLattice, UniformCompressionGivesTheExactStress) {
+  // Grains of diameter d = 1 + eps on a square lattice of spacing a = 1 aligned with the cells:
+  // every contact carries f = k_n eps, and each cell holds one grain with one horizontal and one
+  // vertical contact's worth of branch: sigma_xx = sigma_yy = f a / w^2, sigma_xy = 0.
+  const double eps = 1e-3;
+  const int nx = 12, ny = 12;
+  Case c = lattice_case(nx, ny);
+  std::vector<GrainInit> grains;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i)
+      grains.push_back({-nx / 2.0 + 0.5 + i, 0.5 + j, 1 + eps});
+  SiloSystem s(c, make_grains(grains), 1);
+  s.set_gravity(0, 0);
+  s.advance_and_record(c.dem.dt);
+  CoarseSums sums(coarse_graining_grid(c));
+  accumulate_snapshot(s, sums);
+  const FieldSet f = fields_from_sums(sums);
+  const double expected = grain_contact_law(c).kn * eps;
+  const FieldGrid& g = f.grid;
+  // Interior cells (away from the walls, which push on the outer grains differently).
+  for (std::size_t j = 2; j + 2 < g.ny; ++j) {
+    for (std::size_t i = 2; i + 2 < g.nx; ++i) {
+      const std::size_t k = g.index(i, j);
+      EXPECT_NEAR(f.at("sigma_c_xx").value[k] / expected, 1.0, 1e-10);
+      EXPECT_NEAR(f.at("sigma_c_yy").value[k] / expected, 1.0, 1e-10);
+      EXPECT_NEAR(f.at("sigma_c_xy").value[k] / expected, 0.0, 1e-10);
+    }
+  }
+}
+
+TEST(StackedGrains, StressIsTheWeightAboveAndTheBaseCarriesIt) {
+  // A vertical stack of N unit grains in a channel exactly one grain wide, at rest: the contact
+  // between grains k and k+1 carries the weight of the N - k - 1 grains above, so cell k gets
+  // half a branch from each side and sigma_yy = (N - k - 1/2) m g / w; the base force is N m g.
+  // The overlaps (N - k) m g / k_n add up to N (N + 1) / 2 * 1e-6 = 7.8e-5 d below the top grain,
+  // moving where the branches cross the cell boundaries by that much out of a half branch of 0.5:
+  // tolerance 2e-4 relative.
+  const int n = 12;
+  Case c = lattice_case(1.0, n);
+  std::vector<GrainInit> grains;
+  for (int k = 0; k < n; ++k) grains.push_back({0.0, 0.5 + k, 1.0});
+  SiloSystem s(c, make_grains(grains), 1);
+  // The stack is released without overlaps; its slowest compression mode is damped only weakly
+  // (the dashpots act on relative velocities: rate ~ eta omega^2 / 2 k_n ~ 0.4 per unit time).
+  s.advance(40.0);
+  s.advance_and_record(c.dem.dt);
+  CoarseSums sums(coarse_graining_grid(c));
+  accumulate_snapshot(s, sums);
+  const FieldSet f = fields_from_sums(sums);
+  const double m = disk_mass(1.0);
+  for (int k = 0; k < n; ++k) {
+    const double expected = (n - k - 0.5) * m;
+    EXPECT_NEAR(f.at("sigma_c_yy").value[static_cast<std::size_t>(k)] / expected, 1.0, 2e-4) << k;
+  }
+  EXPECT_NEAR(s.wall_loads().base_fy / (n * m), 1.0, 1e-6);
+  // Total virial: the cells' sigma_yy times their area equals sum f_y r_y over all contacts.
+  double virial = 0, cells = 0;
+  const auto& p = s.particles();
+  for (const auto& pc : s.pair_contacts()) virial += pc.fy * (p.y[pc.i] - p.y[pc.j]);
+  for (const auto& wc : s.wall_contacts()) virial += wc.fy * (p.y[wc.i] - wc.py);
+  for (double v : f.at("sigma_c_yy").value) cells += v * f.grid.dx * f.grid.dy;
+  EXPECT_NEAR(cells, virial, 1e-12 * virial);
+}
+
+TEST(StaticColumn, BaseStressProfileIntegratesToTheBaseForce) {
+  // The base profile is the base contacts' vertical force per bin width; over the base it sums to
+  // the base force, which with the side walls' friction carries the weight (physics.md 6.7).
+  Case c;
+  c.silo.width = 20;
+  c.silo.orifice = 0;
+  c.silo.fill_height = 20;
+  c.dem.settle_time = 25;
+  SiloSystem s(c, loose_fill(c, 4), 4);
+  bool settled = false;
+  settle(s, c, settled, nullptr, "column");
+  CoarseSums sums(coarse_graining_grid(c));
+  double base = 0, side = 0;
+  const int samples = 40;
+  for (int k = 0; k < samples; ++k) {
+    s.advance_and_record(0.05);
+    accumulate_snapshot(s, sums);
+    base += s.wall_loads().base_fy / samples;
+    side += s.wall_loads().side_fy / samples;
+  }
+  const auto profile = base_stress_profile(sums);
+  double integral = 0;
+  for (double v : profile) integral += v * sums.grid.dx;
+  EXPECT_NEAR(integral, base, 1e-9 * base);
+  double weight = 0;
+  for (double m : s.particles().mass) weight += m;
+  EXPECT_NEAR((base + side) / weight, 1.0, 5e-3);  // snapshots of a creeping column
+}
+
+}  // namespace
+}  // namespace silo::dem

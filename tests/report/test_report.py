@@ -1,0 +1,258 @@
+#!/usr/bin/python3
+"""Tests of compare/report (figures.py, sweep_figures.py, report.py) on synthetic results.
+
+Builds, in a temporary directory, result directories whose fields.h5 follow the layout of
+compare/fields/field_io.cpp exactly (written with h5py, analytic fields; synthetic_results.py):
+a complete one (DEM + continuum + compare), one without the continuum, one whose continuum
+fields.h5 is corrupt, and a five-point sweep with fits. Runs the three scripts as a user would
+and checks:
+  * every expected PNG exists, is a real image (size, many colours, not blank);
+  * report.html embeds each figure (base64 equal to the PNG file), has the numbers table with
+    DEM +- err, continuum +- err, ratio and agree, the case.toml text, and no external assets;
+  * a missing or unreadable continuum side is reported (in the report and under the figures),
+    and is not fatal; the difference maps are then absent and named as not drawn;
+  * the sweep report has the fits, the points and the sweep figures (the paper's Figs. 6-11);
+  * exit code 2, naming the path, for a directory that is not a result;
+  * no temporary files are left behind;
+  * the report's own y_t(x) (used when a fields file has no transition table) matches the
+    closed form of the synthetic velocity field.
+Run: /usr/bin/python3 tests/report/test_report.py   (ctest: test_report, label unit)
+"""
+
+from __future__ import annotations
+
+import base64
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent.parent
+REPORT = ROOT / "compare" / "report"
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(REPORT))
+
+import numpy as np  # noqa: E402
+
+import synthetic_results as syn  # noqa: E402
+
+PYTHON = "/usr/bin/python3" if Path("/usr/bin/python3").exists() else sys.executable
+SINGLE_PNGS = ["fig2_velocity.png", "fig3_inertial_shear.png", "fig4_transition_point.png",
+               "fig5_stress_transition_base.png", "diff_vy_pressure.png"]
+SWEEP_PNGS = ["fig6_janssen.png", "fig7_mf_vs_stress.png", "fig8_beverloo.png", "fig9_vs_orifice.png",
+              "fig10_velocity_scaling.png", "fig11_delta_v_scaling.png"]
+TMP: Path
+RUNS: dict[str, subprocess.CompletedProcess] = {}
+
+
+def run(script: str, *args) -> subprocess.CompletedProcess:
+    env = dict(os.environ, MPLBACKEND="Agg")
+    return subprocess.run([PYTHON, str(REPORT / script), *map(str, args)], capture_output=True, text=True,
+                          env=env, timeout=120)
+
+
+def setUpModule():
+    global TMP
+    TMP = Path(tempfile.mkdtemp(prefix="siloflow_report_test_"))
+    syn.make_result_dir(TMP / "full", H=70.0)
+    syn.make_result_dir(TMP / "dem_only", H=50.0, sides=("dem",), compare=False)
+    syn.make_result_dir(TMP / "corrupt", H=50.0)
+    (TMP / "corrupt" / "continuum" / "fields.h5").write_bytes(b"this is not an HDF5 file")
+    syn.make_sweep_dir(TMP / "sweep")
+    (TMP / "empty").mkdir()
+    jobs = {
+        "report_sweep": ("report.py", TMP / "sweep"),
+        "figures_full": ("figures.py", TMP / "full", "--out", TMP / "figs_out"),
+        "sweep_figures": ("sweep_figures.py", TMP / "sweep", "--out", TMP / "sweep_figs_out"),
+        "report_full": ("report.py", TMP / "full"),
+        "report_dem_only": ("report.py", TMP / "dem_only"),
+        "report_corrupt": ("report.py", TMP / "corrupt"),
+    }
+    for script in ("figures.py", "sweep_figures.py", "report.py"):
+        for name in ("empty", "does_not_exist"):
+            jobs[f"{script}:{name}"] = (script, TMP / name)
+    # The scripts are independent (distinct output folders): run them side by side.
+    with ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2)) as pool:
+        futures = {key: pool.submit(run, *args) for key, args in jobs.items()}
+        for key, f in futures.items():
+            RUNS[key] = f.result()
+
+
+def tearDownModule():
+    if os.environ.get("SILOFLOW_KEEP_TEST_OUTPUT"):
+        print(f"test output kept in {TMP}", file=sys.stderr)
+    else:
+        shutil.rmtree(TMP, ignore_errors=True)
+
+
+class Checks(unittest.TestCase):
+    maxDiff = 2000
+
+    def assertIn(self, member, container, msg=None):  # noqa: N802 - do not print whole reports
+        if member not in container:
+            self.fail(f"{member!r} not found" + (f": {msg}" if msg else ""))
+
+    def assertNotIn(self, member, container, msg=None):  # noqa: N802
+        if member in container:
+            self.fail(f"{member!r} unexpectedly found" + (f": {msg}" if msg else ""))
+    def ok(self, key):
+        r = RUNS[key]
+        self.assertEqual(r.returncode, 0, f"{key} failed:\n{r.stdout}\n{r.stderr}")
+        return r
+
+    def assert_png(self, path: Path):
+        import matplotlib.image as mpimg
+
+        self.assertTrue(path.is_file(), f"missing figure {path}")
+        self.assertGreater(path.stat().st_size, 15_000, f"{path} is suspiciously small")
+        self.assertEqual(path.read_bytes()[:8], b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG")
+        img = mpimg.imread(path)
+        self.assertGreater(img.shape[0], 300, f"{path}: height {img.shape[0]}")
+        self.assertGreater(img.shape[1], 400, f"{path}: width {img.shape[1]}")
+        rgb = (img[..., :3] * 255).astype(np.uint8).reshape(-1, 3)
+        colours = np.unique(rgb[:: max(1, len(rgb) // 200_000)], axis=0)
+        self.assertGreater(len(colours), 40, f"{path} has only {len(colours)} colours: blank?")
+        self.assertGreater(float(img[..., :3].std()), 0.03, f"{path} looks blank")
+
+    def html(self, d: Path) -> str:
+        p = d / "report.html"
+        self.assertTrue(p.is_file(), f"no {p}")
+        return p.read_text(encoding="utf-8")
+
+    def assert_embeds(self, html: str, pngs: list[Path]):
+        blobs = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', html)
+        decoded = {base64.b64decode(b) for b in blobs}
+        for p in pngs:
+            self.assertIn(p.read_bytes(), decoded, f"report does not embed {p.name}")
+
+    def assert_self_contained(self, html: str):
+        self.assertNotRegex(html, r'(src|href)="(https?:|//|file:)', "external asset referenced")
+        self.assertNotIn("<link", html)
+        self.assertNotIn("<script", html)
+        self.assertIn("<style>", html)
+
+    def assert_no_temporaries(self, d: Path):
+        left = [p for p in d.rglob("*") if p.name.endswith(".tmp")]
+        self.assertEqual(left, [], "temporary files left behind")
+
+    # ---- single result ---------------------------------------------------------------------------
+
+    def test_figures_script_writes_every_png(self):
+        self.ok("figures_full")
+        for name in SINGLE_PNGS:
+            self.assert_png(TMP / "figs_out" / name)
+        self.assert_no_temporaries(TMP / "figs_out")
+
+    def test_full_report(self):
+        self.ok("report_full")
+        d = TMP / "full"
+        for name in SINGLE_PNGS:
+            self.assert_png(d / "figures" / name)
+        html = self.html(d)
+        self.assert_self_contained(html)
+        self.assert_embeds(html, [d / "figures" / n for n in SINGLE_PNGS])
+        for title in ("Fig. 2", "Fig. 3", "Fig. 4", "Fig. 5", "continuum minus DEM"):
+            self.assertIn(title, html)
+        # numbers table: every compared quantity with DEM +- err, continuum, ratio and agree
+        dem = syn.point_numbers(40.0, 14.0, 70.0, "dem")
+        con = syn.point_numbers(40.0, 14.0, 70.0, "continuum")
+        for q in ("mass_flow_rate", "y_t_axis", "sigma_yy_base_mean", "sigma_yy_at_y_t_axis"):
+            row = re.search(rf"<tr><td class=\"l\">{q}</td>.*?</tr>", html)
+            self.assertIsNotNone(row, f"no table row for {q}")
+            row = row.group(0)
+            v, e = dem[q], 0.02 * dem[q]
+            decimals = max(0, 1 - int(np.floor(np.log10(e))))
+            self.assertIn(f"{v:.{decimals}f} ± {e:.{decimals}f}", row, f"{q}: DEM value ± error")
+            self.assertIn(f"{con[q]:.4g}", row, f"{q}: continuum value")
+            self.assertIn(f"{con[q] / dem[q]:.3g}", row, f"{q}: ratio")
+            self.assertRegex(row, r'<td class="(yes|no)">(yes|no)</td>', f"{q}: agree")
+        self.assertIn("ratio cont/DEM", html)
+        self.assertIn("critical_gradient = 0.01", html, "case.toml text")
+        self.assertIn("Nothing is missing", html)
+        self.assert_no_temporaries(d)
+
+    def test_missing_continuum_is_reported_not_fatal(self):
+        r = self.ok("report_dem_only")
+        d = TMP / "dem_only"
+        for name in SINGLE_PNGS[:-1]:
+            self.assert_png(d / "figures" / name)
+        self.assertFalse((d / "figures" / "diff_vy_pressure.png").exists())
+        html = self.html(d)
+        self.assert_embeds(html, [d / "figures" / n for n in SINGLE_PNGS[:-1]])
+        self.assertIn("continuum: MISSING", html)
+        self.assertIn("continuum results are missing", html)
+        self.assertIn("Difference maps (continuum minus DEM) not drawn", html)
+        self.assertIn("compare/summary.json is missing", html)
+        self.assertIn("no agreement test was made", html)
+        self.assertIn("mass_flow_rate", html)
+        self.assertNotIn("Traceback", r.stderr)
+
+    def test_unreadable_continuum_is_reported(self):
+        r = self.ok("report_corrupt")
+        html = self.html(TMP / "corrupt")
+        self.assertIn("continuum/fields.h5 could not be read", html)
+        self.assertNotIn("Traceback", r.stderr)
+        self.assert_png(TMP / "corrupt" / "figures" / "fig2_velocity.png")
+
+    def test_not_a_result_dir_exits_2(self):
+        for script in ("figures.py", "sweep_figures.py", "report.py"):
+            for name in ("empty", "does_not_exist"):
+                path = TMP / name
+                r = RUNS[f"{script}:{name}"]
+                self.assertEqual(r.returncode, 2, f"{script} {path}: rc {r.returncode}\n{r.stderr}")
+                self.assertIn(str(path), r.stderr, f"{script}: the message should name the path")
+                self.assertNotIn("Traceback", r.stderr)
+        self.assertFalse((TMP / "empty" / "report.html").exists())
+
+    # ---- sweep -----------------------------------------------------------------------------------
+
+    def test_sweep_figures(self):
+        self.ok("sweep_figures")
+        for name in SWEEP_PNGS:
+            self.assert_png(TMP / "sweep_figs_out" / name)
+
+    def test_sweep_report(self):
+        self.ok("report_sweep")
+        d = TMP / "sweep"
+        html = self.html(d)
+        self.assert_self_contained(html)
+        self.assert_embeds(html, [d / "figures" / n for n in SWEEP_PNGS])
+        rep = d / "points" / "D14_H150"  # the point nearest to D = 14, H = 250
+        self.assert_embeds(html, [rep / "figures" / n for n in SINGLE_PNGS])
+        for q in ("C_prime", "K_base", "K_transition"):
+            self.assertRegex(html, rf"<td class=\"l\">{q}</td>", f"sweep compared quantity {q}")
+        self.assertIn("0.570 ± 0.010", html, "Janssen K at the base from fits.json")
+        self.assertIn("0.620 ± 0.020", html, "Janssen K at the transition point from fits.json")
+        self.assertIn("Beverloo", html)
+        for D, H in ((10, 100), (12, 100), (14, 50), (14, 100), (14, 150)):
+            self.assertIn(f"points/D{D}_H{H}", html, f"points table row D = {D}, H = {H}")
+        self.assert_no_temporaries(d)
+
+    # ---- the report's own analysis ------------------------------------------------------------------
+
+    def test_transition_fallback_matches_closed_form(self):
+        import fieldtools
+        from siloflow_io import load_result
+
+        res = load_result(TMP / "full")
+        table, src = fieldtools.transition_profile(res.continuum, 14.0, 0.01)
+        self.assertTrue(src.startswith("computed"), src)  # the continuum file has no transition table
+        L, A = syn.flow_params(14.0, "continuum")
+        x = table["x"]
+        c = np.exp(-(x / (0.6 * 14.0)) ** 2) * (1 - (2 * x / 40.0) ** 8)
+        expected = L * np.log(A * c / (L * 0.01))
+        np.testing.assert_allclose(table["y_t"], expected, atol=0.1)
+        # and the DEM's own table is used as written
+        dem_table, dem_src = fieldtools.transition_profile(res.dem, 14.0, 0.01)
+        self.assertIn("/profiles/transition", dem_src)
+        self.assertEqual(len(dem_table["x"]), 14)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
