@@ -11,7 +11,7 @@
 #include "compare/case/case_file.hpp"
 #include "compare/fields/derived_fields.hpp"
 #include "compare/fields/field_io.hpp"
-#include "compare/fields/transition_point.hpp"
+#include "compare/fields/silo_analysis.hpp"
 #include "compare/io/atomic_file.hpp"
 #include "continuum/solver.hpp"
 
@@ -22,7 +22,6 @@ namespace {
 constexpr double kDefaultBulkDensity = 0.84;  // the DEM's bulk packing fraction phi0
 constexpr double kSteadyWindow = 1.0;         // [sqrt(d/g)], window of the steadiness measure
 constexpr double kDivTolerance = 1e-6;        // max |div u| h / max |u| at convergence
-constexpr double kBaseMargin = 3.0;           // [d], excluded next to the orifice edges and walls
 
 double bulk_density(const Case& c) {
   return c.continuum.bulk_density > 0 ? c.continuum.bulk_density : kDefaultBulkDensity;
@@ -153,29 +152,23 @@ ContinuumResult run(const Case& c, std::ostream& progress) {
   put("dvy_dy", "sqrt(g/d)", "d v_y / d y across the cell", o.dvy_dy);
   put("eta", "rho d sqrt(g d)", "effective viscosity (regularised)", o.eta);
 
-  // Transition point and base stress on the solver grid.
-  const double D = c.silo.orifice, W = c.silo.width;
-  double y_t0 = nan(), sigma_t = nan();
-  if (D > 0) {
-    const TransitionPoint tp = find_transition_point(fs, D, c.coarse_graining.critical_gradient);
-    y_t0 = tp.y_t0;
-    sigma_t = std::isfinite(y_t0) ? sample_at_transition_axis(fs, "sigma_yy", tp) : nan();
-  }
-  // sigma_yy on the base: linear extrapolation of the first two cell rows to y = 0.
+  // sigma_yy on the base: linear extrapolation of the first two cell rows to y = 0 (NaN over
+  // the orifice). The transition point and the mean base stress then follow the DEM's rules
+  // (compare/fields/silo_analysis.hpp), so both sides report like for like.
+  const double D = c.silo.orifice;
   std::vector<double> bx, bs;
-  double bsum = 0;
-  int bn = 0;
   for (std::size_t i = 0; i < fs.grid.nx; ++i) {
     const double x = fs.grid.x_centre(i);
     const double s0 = o.sigma_yy[fs.grid.index(i, 0)], s1 = o.sigma_yy[fs.grid.index(i, 1)];
-    const bool wall = std::abs(x) > 0.5 * D;
     bx.push_back(x);
-    bs.push_back(wall ? 1.5 * s0 - 0.5 * s1 : nan());
-    if (wall && std::abs(x) >= 0.5 * D + kBaseMargin && std::abs(x) <= 0.5 * W - kBaseMargin) {
-      bsum += bs.back();
-      ++bn;
-    }
+    bs.push_back(std::abs(x) > 0.5 * D ? 1.5 * s0 - 0.5 * s1 : nan());
   }
+  const SiloShape shape{c.silo.width, D, c.silo.fill_height};
+  const SiloAnalysis analysis =
+      D > 0 ? analyse_silo(fs, bs, shape, c.coarse_graining.critical_gradient) : SiloAnalysis{};
+  const double y_t0 = D > 0 ? analysis.y_t_axis : nan();
+  const double sigma_t = D > 0 ? analysis.sigma_yy_at_y_t_axis : nan();
+  const double base_mean = mean_base_stress(fs.grid, bs, shape);
   const double rho_b = cfg.rho_b;
   nlohmann::json& s = res.summary;
   s["mass_flow_rate"] = num(rho_b * o.q_out);
@@ -185,7 +178,7 @@ ContinuumResult run(const Case& c, std::ostream& progress) {
   s["mass_flow_rate_steadiness"] = num(o.steadiness);
   s["steadiness_definition"] = "|Q(t) - Q(t - 1)| / (1 * Q(t)) per sqrt(d/g) at the end";
   s["y_t_axis"] = num(y_t0);
-  s["sigma_yy_base_mean"] = num(bn > 0 ? bsum / bn : nan());
+  s["sigma_yy_base_mean"] = num(base_mean);
   s["sigma_yy_at_y_t_axis"] = num(sigma_t);
   s["base_profile"] = {{"x", bx}, {"sigma_yy", nlohmann::json::array()}};
   for (double v : bs) s["base_profile"]["sigma_yy"].push_back(num(v));

@@ -1,7 +1,14 @@
 #include "dem/dem_run.hpp"
 
+#include <mpi.h>
+
 #include <atomic>
+#include <cstdio>
+#include <exception>
+#include <fstream>
 #include <limits>
+#include <mutex>
+#include <sstream>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -64,29 +71,124 @@ void validate(const Case& c) {
     throw CaseError(c.source_path, "dem.sample_interval", "must be at least dem.dt");
 }
 
-EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress) {
+namespace {
+
+std::filesystem::path run_file(const std::filesystem::path& out, const char* folder,
+                               std::int64_t run, const char* ext) {
+  char name[32];
+  std::snprintf(name, sizeof name, "run_%04lld.%s", static_cast<long long>(run), ext);
+  return out / "dem" / folder / name;
+}
+
+std::string read_bytes(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  return bytes.str();
+}
+
+// With several runs the errors come from the spread over runs, so a run keeps only the total of
+// its blocks (11 channels per cell instead of 11 per cell per block).
+void collapse_blocks(RunResult& run) {
+  for (std::size_t b = 1; b < run.field_blocks.size(); ++b)
+    run.field_blocks.front().add(run.field_blocks[b]);
+  run.field_blocks.resize(std::min<std::size_t>(run.field_blocks.size(), 1));
+}
+
+RunResult one_run(const Case& c, std::int64_t r, Progress* progress, const EnsembleControl& ctl) {
+  if (ctl.out_dir.empty()) return run_discharge(c, r, progress);
+  const auto done = run_file(ctl.out_dir, "runs", r, "done");
+  const auto ckpt = run_file(ctl.out_dir, "checkpoints", r, "ckpt");
+  if (ctl.resume && std::filesystem::exists(done)) {
+    const std::string bytes = read_bytes(done);
+    ArchiveReader rd(bytes, done.string());
+    return load_run(rd);
+  }
+  if (!ctl.resume) {
+    std::filesystem::remove(done);
+    std::filesystem::remove(ckpt);
+  }
+  RunControl rc{ckpt, ctl.resume, ctl.checkpoint_interval, ctl.stop};
+  RunResult result = run_discharge(c, r, progress, rc);
+  ArchiveWriter w;
+  save_run(w, result);
+  write_file_atomically(done, w.bytes());
+  std::filesystem::remove(ckpt);
+  return result;
+}
+
+// Rank 0 receives every other rank's runs (serialised) and returns all of them by run index.
+std::vector<RunResult> gather_runs(std::vector<RunResult> local, std::int64_t total, int rank,
+                                   int ranks) {
+  if (ranks == 1) return local;
+  if (rank != 0) {
+    ArchiveWriter w;
+    w.put(static_cast<std::uint64_t>(local.size()));
+    for (const auto& r : local) save_run(w, r);
+    const auto size = static_cast<std::uint64_t>(w.bytes().size());
+    MPI_Send(&size, 1, MPI_UINT64_T, 0, 0, MPI_COMM_WORLD);
+    MPI_Send(w.bytes().data(), static_cast<int>(size), MPI_CHAR, 0, 1, MPI_COMM_WORLD);
+    return {};
+  }
+  std::vector<RunResult> all(static_cast<std::size_t>(total));
+  for (auto& r : local) {
+    const auto index = static_cast<std::size_t>(r.run_index);
+    all[index] = std::move(r);
+  }
+  for (int source = 1; source < ranks; ++source) {
+    std::uint64_t size = 0;
+    MPI_Recv(&size, 1, MPI_UINT64_T, source, 0, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    std::string bytes(size, '\0');
+    MPI_Recv(bytes.data(), static_cast<int>(size), MPI_CHAR, source, 1, MPI_COMM_WORLD,
+             MPI_STATUS_IGNORE);
+    ArchiveReader rd(bytes, "MPI rank " + std::to_string(source));
+    const auto n = rd.get<std::uint64_t>();
+    for (std::uint64_t k = 0; k < n; ++k) {
+      RunResult r = load_run(rd);
+      const auto index = static_cast<std::size_t>(r.run_index);
+      all[index] = std::move(r);
+    }
+  }
+  return all;
+}
+
+}  // namespace
+
+void remove_restart_files(const std::filesystem::path& out_dir) {
+  std::filesystem::remove_all(out_dir / "dem" / "checkpoints");
+  std::filesystem::remove_all(out_dir / "dem" / "runs");
+}
+
+EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress,
+                            const EnsembleControl& control) {
   const auto t0 = std::chrono::steady_clock::now();
   EnsembleResult e;
-  e.runs.resize(static_cast<std::size_t>(c.dem.runs));
-  std::atomic<std::int64_t> next{0};
+  std::vector<std::int64_t> mine;
+  for (std::int64_t r = control.rank; r < c.dem.runs; r += control.ranks) mine.push_back(r);
+  std::vector<RunResult> local(mine.size());
+  std::atomic<std::size_t> next{0};
+  std::mutex failure_mutex;
+  std::exception_ptr failure;
   auto worker = [&] {
-    for (std::int64_t r = next++; r < c.dem.runs; r = next++) {
-      RunResult run = run_discharge(c, r, progress);
-      // With several runs the errors come from the spread over runs, so a run keeps only the
-      // total of its blocks (memory: 11 channels per cell instead of 11 per cell per block).
-      if (c.dem.runs > 1 && run.field_blocks.size() > 1) {
-        for (std::size_t b = 1; b < run.field_blocks.size(); ++b)
-          run.field_blocks.front().add(run.field_blocks[b]);
-        run.field_blocks.resize(1);
+    for (std::size_t k = next++; k < mine.size(); k = next++) {
+      try {
+        local[k] = one_run(c, mine[k], progress, control);
+        if (c.dem.runs > 1) collapse_blocks(local[k]);
+      } catch (...) {
+        std::lock_guard lock(failure_mutex);
+        if (!failure) failure = std::current_exception();
+        return;
       }
-      e.runs[static_cast<std::size_t>(r)] = std::move(run);
     }
   };
-  const int threads = std::max(1, std::min<int>(jobs, static_cast<int>(c.dem.runs)));
+  const int threads = std::max(1, std::min<int>(jobs, static_cast<int>(mine.size())));
   std::vector<std::thread> pool;
   for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
   worker();
   for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+  e.runs = gather_runs(std::move(local), c.dem.runs, control.rank, control.ranks);
+  if (e.runs.empty()) return e;  // not rank 0
 
   const double n = static_cast<double>(e.runs.size());
   double sum = 0, sum_phi = 0, discharge_ps = 0, discharge_wall = 0;

@@ -2,6 +2,7 @@
 // summary (DIR/dem/summary.json).
 #pragma once
 
+#include <atomic>
 #include <filesystem>
 #include <vector>
 
@@ -48,9 +49,26 @@ struct EnsembleResult {
   double particle_steps_per_second = 0;  // discharge phases, summed over runs / their wall time
 };
 
-// Runs the ensemble on `jobs` threads (runs are independent and each is deterministic in its
-// seed, so the result does not depend on jobs).
-EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress);
+// Where an ensemble keeps its restart files and how it is spread. With an out_dir, every run
+// writes DIR/dem/checkpoints/run_NNNN.ckpt when stopped (and every checkpoint_interval wall
+// seconds) and DIR/dem/runs/run_NNNN.done when finished; `resume` continues from those.
+// With MPI, this process runs the runs r with r % ranks == rank and rank 0 gathers them.
+struct EnsembleControl {
+  std::filesystem::path out_dir;
+  bool resume = false;
+  double checkpoint_interval = 0;
+  const std::atomic<bool>* stop = nullptr;
+  int rank = 0, ranks = 1;
+};
+
+// Runs the ensemble on `jobs` threads per process (runs are independent and each is
+// deterministic in its seed, so the result depends on neither jobs nor ranks). On ranks other
+// than 0 the result holds no runs. Throws Interrupted after checkpointing when stopped.
+EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress,
+                            const EnsembleControl& control = {});
+
+// Removes the restart files of a finished ensemble.
+void remove_restart_files(const std::filesystem::path& out_dir);
 
 // Ensemble fields from the runs' coarse-graining sums (numerators and denominators summed over
 // snapshots and runs, then divided); errors from the spread over runs, or over the blocks of

@@ -2,7 +2,11 @@
 // kinetic energy has decayed, open, let the transient pass, then measure over the steady window.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -42,7 +46,28 @@ std::uint64_t run_seed(std::int64_t base_seed, std::int64_t run_index);
 // by their part inside (exact except where a disk straddles a box corner).
 double packing_fraction_in_box(const Particles& p, double x0, double x1, double y0, double y1);
 
-RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progress);
+// Checkpointing of a run: the file to write (empty: none), whether to resume from it when it
+// exists, the wall-clock interval between checkpoints (0: only when stopped), and a stop flag
+// (set by SIGINT/SIGTERM) after which the run writes its checkpoint and throws Interrupted.
+// stop_at_time stops the same way once the simulation time reaches it (drivers and tests).
+struct RunControl {
+  std::filesystem::path checkpoint;
+  bool resume = false;
+  double checkpoint_interval = 0;
+  const std::atomic<bool>* stop = nullptr;
+  double stop_at_time = std::numeric_limits<double>::infinity();
+};
+
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progress,
+                        const RunControl& control = {});
+
+void save_run(ArchiveWriter& w, const RunResult& r);
+RunResult load_run(ArchiveReader& r);
 
 // Settles a freshly filled system with the orifice closed (shared by runs and the benchmark).
 // Returns the time used; `settled` tells whether the energy criterion was met.

@@ -58,8 +58,6 @@ void NeighborList::rebuild(Particles& p, const ContactLaw& law, double skin, dou
   partner.clear();
   pair_eta.clear();
   near_wall.clear();
-  std::vector<char> touching(n, 0);
-  constexpr double kTouchGap = 0.05;  // a grain this close to another belongs to the pile [d]
   const int stencil[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
   for (std::size_t cy = 0; cy < ncy; ++cy) {
     for (std::size_t cx = 0; cx < ncx; ++cx) {
@@ -73,7 +71,6 @@ void NeighborList::rebuild(Particles& p, const ContactLaw& law, double skin, dou
           if (d2 < (sum + skin) * (sum + skin)) {
             partner.push_back(j);
             pair_eta.push_back(law.eta_n(effective_mass(mi, p.mass[j])));
-            if (d2 < (sum + kTouchGap) * (sum + kTouchGap)) touching[i] = touching[j] = 1;
           }
         };
         for (std::uint32_t j = i + 1; j < cell_start_[c + 1]; ++j) consider(j);
@@ -89,9 +86,6 @@ void NeighborList::rebuild(Particles& p, const ContactLaw& law, double skin, dou
       }
     }
   }
-  pile_top = y_lo;
-  for (std::size_t i = 0; i < n; ++i)
-    if (touching[i]) pile_top = std::max(pile_top, p.y[i]);
   ++builds;
 }
 

@@ -16,7 +16,6 @@ struct NeighborList {
   std::vector<std::uint32_t> partner;
   std::vector<double> pair_eta;         // eta_n of each listed pair, from its effective mass
   std::vector<std::uint32_t> near_wall; // grains within their radius + skin of a wall or the base
-  double pile_top = 0;                  // highest centre of a grain touching another grain [d]
   std::int64_t builds = 0;
 
   // Sorts `p` by cell (permuting every per-grain array) and rebuilds the list.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <sstream>
 #include <stdexcept>
 
 namespace silo::dem {
@@ -20,6 +21,12 @@ ContactLaw wall_contact_law(const Case& c) {
 }
 
 SiloSystem::SiloSystem(const Case& c, Particles grains, std::uint64_t seed)
+    : SiloSystem(c, std::move(grains), seed, NoInitialForces{}) {
+  rebuild();
+  compute_forces();
+}
+
+SiloSystem::SiloSystem(const Case& c, Particles grains, std::uint64_t seed, NoInitialForces)
     : p_(std::move(grains)), dt_(c.dem.dt), skin_(c.dem.skin), rng_(seed) {
   geometry_.width = c.silo.width;
   geometry_.orifice = c.silo.orifice;
@@ -27,8 +34,44 @@ SiloSystem::SiloSystem(const Case& c, Particles grains, std::uint64_t seed)
   pair_law_ = grain_contact_law(c);
   wall_law_ = wall_contact_law(c);
   for (std::size_t i = 0; i < p_.size(); ++i) p_.wall_eta[i] = wall_law_.eta_n(p_.mass[i]);
-  rebuild();
-  compute_forces();
+}
+
+void SiloSystem::save(ArchiveWriter& w) const {
+  if (!parked_.empty()) throw std::logic_error("SiloSystem::save with parked grains: call rebuild_now");
+  auto& p = const_cast<Particles&>(p_);  // real_arrays() hands out pointers; nothing is modified
+  for (const auto* array : p.real_arrays()) w.put(*array);
+  w.put(p_.id);
+  w.put(geometry_.closed);
+  w.put(steps_);
+  w.put(reinserted_);
+  w.put(outflow_mass_);
+  w.put(gravity_x_);
+  w.put(gravity_y_);
+  w.put(list_.builds);
+  std::ostringstream rng;
+  rng << rng_;
+  w.put(rng.str());
+}
+
+SiloSystem SiloSystem::restore(const Case& c, ArchiveReader& r) {
+  Particles p;
+  for (auto* array : p.real_arrays()) r.get(*array);
+  r.get(p.id);
+  SiloSystem s(c, std::move(p), 0, NoInitialForces{});
+  s.geometry_.closed = r.get<bool>();
+  s.steps_ = r.get<std::int64_t>();
+  s.reinserted_ = r.get<std::int64_t>();
+  s.outflow_mass_ = r.get<double>();
+  s.gravity_x_ = r.get<double>();
+  s.gravity_y_ = r.get<double>();
+  const auto builds = r.get<std::int64_t>();
+  std::string rng;
+  r.get(rng);
+  std::istringstream in(rng);
+  in >> s.rng_;
+  s.rebuild();  // the identity re-sort of a state saved right after a rebuild; forces kept
+  s.list_.builds = builds;
+  return s;
 }
 
 double SiloSystem::kinetic_energy() const {
@@ -39,11 +82,6 @@ double SiloSystem::kinetic_energy() const {
          0.5 * inertia * p_.omega[i] * p_.omega[i];
   }
   return e;
-}
-
-void SiloSystem::open_orifice() {
-  geometry_.closed = geometry_.orifice <= 0;
-  insertion_floor_ = list_.pile_top + kInsertGap;
 }
 
 double SiloSystem::take_outflow_mass() {
@@ -136,7 +174,7 @@ void SiloSystem::park(std::size_t i) {
 void SiloSystem::reinsert_parked() {
   if (parked_.empty()) return;
   const double half = geometry_.half_width();
-  const double band_lo = insertion_floor_;
+  const double band_lo = surface_ + kInsertGap;
   // Grains that could overlap a new one in the band: everything above the band's floor minus a
   // diameter (parked grains excluded).
   std::vector<std::uint32_t> nearby;
@@ -171,7 +209,26 @@ void SiloSystem::reinsert_parked() {
   first_park_step_ = -1;
 }
 
+double pile_surface(const Particles& p, double width) {
+  constexpr double kDense = 0.5;
+  std::vector<double> slab_area;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.y[i] < 0 || p.y[i] > 1e8) continue;  // below the base, or parked
+    const auto k = static_cast<std::size_t>(p.y[i]);
+    if (k >= slab_area.size()) slab_area.resize(k + 1, 0.0);
+    slab_area[k] += p.mass[i];  // rho = 1: mass = area
+  }
+  double previous = 1;
+  for (std::size_t k = 0; k < slab_area.size(); ++k) {
+    const double phi = slab_area[k] / width;
+    if (phi < kDense) return static_cast<double>(k) + std::min(1.0, phi / previous);
+    previous = phi;
+  }
+  return static_cast<double>(slab_area.size());
+}
+
 void SiloSystem::rebuild() {
+  surface_ = pile_surface(p_, geometry_.width);
   reinsert_parked();
   list_.rebuild(p_, pair_law_, skin_, -geometry_.half_width(), geometry_.half_width(), 0.0);
   rebuild_due_ = false;

@@ -2,9 +2,9 @@
 // Walls: side walls x = -W/2 and x = W/2, the base y = 0 on both sides of the orifice |x| < D/2,
 // and the two orifice corners (+-D/2, 0) as point contacts; all use the wall contact law.
 // Continuous discharge: a grain whose centre falls below exit_depth is parked and reinserted at
-// the next neighbour-list rebuild at a random x in a band above the top of the settled pile, at
-// rest, overlapping none. The band is fixed when the orifice opens: a band that followed the
-// highest grain would climb on the falling grains themselves.
+// the next neighbour-list rebuild at a random x in a band just above the pile surface, at rest,
+// overlapping none. The surface is where the dense pile ends (pile_surface below), not the highest
+// grain: a band that followed the highest grain would climb on the falling grains themselves.
 #pragma once
 
 #include <cstdint>
@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "compare/case/case.hpp"
+#include "compare/io/binary_archive.hpp"
 #include "dem/contact_law.hpp"
 #include "dem/neighbor_list.hpp"
 #include "dem/particles.hpp"
@@ -49,14 +50,25 @@ struct SiloGeometry {
 ContactLaw grain_contact_law(const Case& c);
 ContactLaw wall_contact_law(const Case& c);
 
+// The pile surface: scanning 1 d slabs up from the base, the first slab whose area fraction
+// (grain centres in the slab) falls below 0.5, entered by the fraction it is filled relative to
+// the slab below. Falling reinserted grains (area fraction ~0.3) do not count as pile.
+double pile_surface(const Particles& p, double width);
+
 class SiloSystem {
  public:
   static constexpr double kExitDepth = -3.0;     // grains below this have left the silo [d]
-  static constexpr double kInsertGap = 1.0;      // band starts this far above the pile top [d]
+  static constexpr double kInsertGap = 1.0;      // band starts this far above the surface [d]
   static constexpr double kInsertBand = 3.0;     // band height [d]
   static constexpr std::int64_t kMaxParkSteps = 200;  // a parked grain waits at most this long
 
   SiloSystem(const Case& c, Particles grains, std::uint64_t seed);
+
+  // The complete dynamic state (grains with their forces, counters, random stream). Saved right
+  // after rebuild_now(), restore() continues the trajectory bit for bit: the re-sort is then the
+  // identity and the stored forces are the ones the next half kick needs.
+  void save(ArchiveWriter& w) const;
+  static SiloSystem restore(const Case& c, ArchiveReader& r);
 
   void step();                         // one velocity Verlet step of dt
   void advance(double duration);       // whole steps covering `duration`
@@ -68,9 +80,7 @@ class SiloSystem {
   // Re-sorts and rebuilds the neighbour list now. Forces are carried along, so the trajectory is
   // unchanged up to summation order; a checkpoint written right after it restarts exactly.
   void rebuild_now() { rebuild(); }
-  // Opens the orifice (orifice 0 stays shut) and fixes the reinsertion band just above the settled
-  // pile, so reinsertion keeps the fill height at its initial value.
-  void open_orifice();
+  void open_orifice() { geometry_.closed = geometry_.orifice <= 0; }  // orifice 0 stays shut
 
   const Particles& particles() const { return p_; }
   Particles& mutable_particles() { return p_; }
@@ -86,8 +96,7 @@ class SiloSystem {
   double kinetic_energy() const;       // translational + rotational [rho g d^3]
   // Net mass that crossed y = 0 downwards since the last call, and reset.
   double take_outflow_mass();
-  double pile_top() const { return list_.pile_top; }
-  double insertion_floor() const { return insertion_floor_; }
+  double pile_top() const { return surface_; }  // pile surface at the last rebuild [d]
   // Gravity in units of g; (0, -1) by default. Verification tests switch it off or tilt it.
   void set_gravity(double gx, double gy) {
     gravity_x_ = gx;
@@ -96,6 +105,8 @@ class SiloSystem {
   }
 
  private:
+  struct NoInitialForces {};
+  SiloSystem(const Case& c, Particles grains, std::uint64_t seed, NoInitialForces);
   template <bool kRecord>
   void compute_forces();
   void compute_forces() { compute_forces<false>(); }
@@ -115,7 +126,7 @@ class SiloSystem {
   double outflow_mass_ = 0;
   std::vector<std::uint32_t> parked_;
   std::int64_t first_park_step_ = -1;
-  double insertion_floor_ = 0;
+  double surface_ = 0;
   double gravity_x_ = 0, gravity_y_ = -1;
   bool rebuild_due_ = true;
   std::mt19937_64 rng_;

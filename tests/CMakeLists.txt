@@ -2,3 +2,4 @@
 add_subdirectory(compare)
 add_subdirectory(dem)
 add_subdirectory(continuum)
+add_subdirectory(report)

@@ -1,39 +1,79 @@
 // siloflow: DEM and mu(I) continuum silo discharge, side by side.
-// Exit codes: 0 success, 2 invalid input (case file, --set, command line), 1 runtime failure.
+// Exit codes: 0 success, 2 invalid input (case file, --set, command line), 1 runtime failure,
+// 130 interrupted (the DEM runs were checkpointed; continue with --resume).
 #include <CLI/CLI.hpp>
+#include <mpi.h>
 
+#include <atomic>
+#include <csignal>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "compare/case/case_file.hpp"
 #include "compare/io/atomic_file.hpp"
 #include "compare/io/progress.hpp"
+#include "compare/side_by_side.hpp"
+#include "continuum/continuum_run.hpp"
 #include "dem/bench.hpp"
 #include "dem/dem_run.hpp"
 
 namespace {
 
 constexpr int kInvalidInput = 2;
+constexpr int kInterrupted = 130;
 
-struct CaseArgs {
-  std::string file;
-  std::string out;
-  std::vector<std::string> overrides;
-  int jobs = 1;
-};
+std::atomic<bool> g_stop{false};
+extern "C" void request_stop(int) { g_stop.store(true); }
 
-void add_case_args(CLI::App* cmd, CaseArgs& a, bool with_out) {
-  cmd->add_option("case", a.file, "case file (TOML)")->required();
-  cmd->add_option("--set", a.overrides, "override a case key: section.key=value (repeatable)");
-  if (with_out) cmd->add_option("--out", a.out, "output directory (default out/<case name>)");
+// MPI is started only under a launcher (mpirun sets these), so plain runs need no MPI runtime.
+bool launched_by_mpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"})
+    if (std::getenv(v)) return true;
+  return false;
 }
 
-silo::Case load_validated(const CaseArgs& a) {
+struct MpiSession {
+  int rank = 0, size = 1;
+  bool active = false;
+  MpiSession() {
+    if (!launched_by_mpi()) return;
+    int provided = 0;
+    MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    active = true;
+  }
+  ~MpiSession() {
+    if (active) MPI_Finalize();
+  }
+};
+
+struct CaseArgs {
+  std::string file, out;
+  std::vector<std::string> overrides;
+  int jobs = 1;
+  bool resume = false;
+};
+
+void add_case_args(CLI::App* cmd, CaseArgs& a, bool runs) {
+  cmd->add_option("case", a.file, "case file (TOML)")->required();
+  cmd->add_option("--set", a.overrides, "override a case key: section.key=value (repeatable)");
+  if (!runs) return;
+  cmd->add_option("--out", a.out, "output directory (default out/<case name>)");
+  cmd->add_option("--jobs,-j", a.jobs, "DEM runs in parallel on this many threads (per MPI rank)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--resume", a.resume, "continue the DEM runs from their checkpoints in DIR");
+}
+
+silo::Case load_validated(const CaseArgs& a, bool continuum) {
   silo::Case c = silo::load_case(a.file, a.overrides);
   silo::dem::validate(c);
+  if (continuum) silo::continuum::validate(c);
   return c;
 }
 
@@ -41,32 +81,66 @@ std::filesystem::path out_dir(const CaseArgs& a, const silo::Case& c) {
   return a.out.empty() ? std::filesystem::path("out") / c.name : std::filesystem::path(a.out);
 }
 
-void print_dem_summary(const nlohmann::json& s) {
-  std::cout << "DEM: mass flow rate " << s["mass_flow_rate"].get<double>() << " +- "
-            << s["mass_flow_rate_stderr"].get<double>() << " rho g^1/2 d^3/2 (" << s["runs"]
-            << " run(s), " << s["n_particles"] << " grains), phi0 " << s["phi0"].get<double>()
-            << ", " << s["particle_steps_per_second"].get<double>() << " particle-steps/s\n"
-            << "     y_t0 " << s["y_t_axis"] << " +- " << s["y_t_axis_stderr"] << ", sigma_yy(y_t0) "
-            << s["sigma_yy_at_y_t_axis"] << ", base stress " << s["sigma_yy_base_mean"]
-            << ", phi_bulk " << s["phi_bulk"] << "\n";
-  for (const auto& w : s["warnings"]) std::cerr << "warning: " << w.get<std::string>() << "\n";
+std::string json_number(const nlohmann::json& j, const char* key) {
+  if (!j.contains(key) || !j[key].is_number()) return "n/a";
+  std::ostringstream s;
+  s << j[key].get<double>();
+  return s.str();
 }
 
-nlohmann::json run_dem(const silo::Case& c, const std::filesystem::path& dir, int jobs) {
+nlohmann::json run_dem(const silo::Case& c, const std::filesystem::path& dir, const CaseArgs& a,
+                       const MpiSession& mpi) {
   silo::Progress progress(std::cerr);
-  const auto ensemble = silo::dem::run_ensemble(c, jobs, &progress);
-  auto summary = silo::dem::summary_json(c, ensemble);
-  silo::dem::write_outputs(dir, c, ensemble, summary);
+  silo::dem::EnsembleControl control{dir, a.resume, c.dem.checkpoint_interval, &g_stop,
+                                     mpi.rank, mpi.size};
+  const auto ensemble = silo::dem::run_ensemble(c, a.jobs, &progress, control);
+  if (mpi.rank != 0) return {};
+  auto s = silo::dem::summary_json(c, ensemble);
+  silo::dem::write_outputs(dir, c, ensemble, s);
   silo::write_file_atomically(dir / "case.toml", silo::case_to_toml(c));
-  print_dem_summary(summary);
-  std::cout << "wrote " << (dir / "dem" / "summary.json").string() << " and fields.h5\n";
-  return summary;
+  silo::dem::remove_restart_files(dir);
+  std::cout << "DEM: mass flow rate " << json_number(s, "mass_flow_rate") << " +- "
+            << json_number(s, "mass_flow_rate_stderr") << " rho g^1/2 d^3/2 (" << s["runs"]
+            << " run(s), " << s["n_particles"] << " grains), phi0 " << json_number(s, "phi0")
+            << "\n     y_t0 " << json_number(s, "y_t_axis") << " +- "
+            << json_number(s, "y_t_axis_stderr") << " d, sigma_yy(y_t0) "
+            << json_number(s, "sigma_yy_at_y_t_axis") << ", base stress "
+            << json_number(s, "sigma_yy_base_mean") << " rho g d, phi_bulk "
+            << json_number(s, "phi_bulk") << "\n     "
+            << json_number(s, "particle_steps_per_second") << " particle-steps/s; wrote "
+            << (dir / "dem").string() << "/summary.json, fields.h5\n";
+  for (const auto& w : s["warnings"]) std::cerr << "warning: " << w.get<std::string>() << "\n";
+  return s;
+}
+
+nlohmann::json run_continuum(const silo::Case& c, const std::filesystem::path& dir, int rank) {
+  const auto result = silo::continuum::run(c, std::cerr);
+  silo::continuum::write_outputs(result, c, dir);
+  if (rank != 0) return {};
+  silo::write_file_atomically(dir / "case.toml", silo::case_to_toml(c));
+  const auto& s = result.summary;
+  std::cout << "continuum: mass flow rate " << json_number(s, "mass_flow_rate")
+            << " rho g^1/2 d^3/2, y_t0 " << json_number(s, "y_t_axis") << " d, sigma_yy(y_t0) "
+            << json_number(s, "sigma_yy_at_y_t_axis") << ", base stress "
+            << json_number(s, "sigma_yy_base_mean") << " rho g d ("
+            << (s.value("converged", false) ? "steady" : "NOT steady") << " after "
+            << json_number(s, "t_end") << " sqrt(d/g)); wrote " << (dir / "continuum").string()
+            << "/summary.json, fields.h5\n";
+  return result.summary;
+}
+
+int run_report(const std::filesystem::path& dir) {
+  const std::string cmd = "/usr/bin/python3 '" SILOFLOW_SOURCE_DIR "/compare/report/report.py' '" +
+                          dir.string() + "'";
+  const int status = std::system(cmd.c_str());
+  if (status == -1 || !WIFEXITED(status)) return 1;
+  return WEXITSTATUS(status);
 }
 
 int cmd_check(const CaseArgs& a) {
-  const silo::Case c = load_validated(a);
-  std::cout << "case '" << c.name << "' is valid\n";
-  std::cout << silo::case_to_toml(c) << "\n# derived quantities\n"
+  const silo::Case c = load_validated(a, true);
+  std::cout << "case '" << c.name << "' is valid\n"
+            << silo::case_to_toml(c) << "\n# derived quantities\n"
             << silo::dem::derived_quantities(c).dump(2) << "\n";
   return 0;
 }
@@ -76,21 +150,26 @@ int cmd_check(const CaseArgs& a) {
 int main(int argc, char** argv) {
   CLI::App app{"siloflow: 2D silo discharge by DEM and mu(I) continuum, compared"};
   app.require_subcommand(1);
-  CaseArgs dem_args, run_args, check_args;
-  std::string bench_out;
+  CaseArgs dem_args, cont_args, run_args, check_args;
+  std::string report_dir, bench_out;
   silo::dem::BenchOptions bench;
+  std::vector<std::string> petsc_args;
 
-  auto* dem_cmd = app.add_subcommand("dem", "run the DEM ensemble of a case");
-  add_case_args(dem_cmd, dem_args, true);
-  dem_cmd->add_option("--jobs,-j", dem_args.jobs, "runs in parallel on this many threads")
-      ->check(CLI::PositiveNumber);
   auto* run_cmd = app.add_subcommand("run", "the main job: DEM, continuum, comparison and report");
   add_case_args(run_cmd, run_args, true);
-  run_cmd->add_option("--jobs,-j", run_args.jobs, "DEM runs in parallel on this many threads")
-      ->check(CLI::PositiveNumber);
+  auto* dem_cmd = app.add_subcommand("dem", "run the DEM ensemble of a case");
+  add_case_args(dem_cmd, dem_args, true);
+  auto* cont_cmd = app.add_subcommand("continuum", "run the mu(I) continuum solver of a case");
+  add_case_args(cont_cmd, cont_args, true);
+  for (auto* cmd : {run_cmd, cont_cmd})
+    cmd->add_option("--petsc", petsc_args, "PETSc options after --petsc, e.g. --petsc -ksp_type cg")
+        ->allow_extra_args()
+        ->expected(0, -1);
   auto* check_cmd = app.add_subcommand("check", "validate a case and print derived quantities");
   add_case_args(check_cmd, check_args, false);
   auto* keys_cmd = app.add_subcommand("keys", "list every case key with unit, default and range");
+  auto* report_cmd = app.add_subcommand("report", "figures and report.html of a result directory");
+  report_cmd->add_option("dir", report_dir, "result directory")->required();
   auto* bench_cmd = app.add_subcommand("bench", "DEM throughput on the paper case H = 250, D = 14");
   bench_cmd->add_option("--out", bench_out, "directory for bench.json (default out/bench)");
   bench_cmd->add_option("--timed-time", bench.timed_time, "timed discharge [sqrt(d/g)]")
@@ -107,26 +186,51 @@ int main(int argc, char** argv) {
     return kInvalidInput;
   }
 
+  MpiSession mpi;
+  std::signal(SIGINT, request_stop);
+  std::signal(SIGTERM, request_stop);
+  // PETSc reads its options from an argv of its own: the program name and the --petsc options.
+  std::vector<char*> petsc_argv{argv[0]};
+  for (auto& s : petsc_args) petsc_argv.push_back(s.data());
+  int petsc_argc = static_cast<int>(petsc_argv.size());
+  char** petsc_argv_ptr = petsc_argv.data();
+
   try {
     if (*check_cmd) return cmd_check(check_args);
     if (*keys_cmd) {
       for (const auto& k : silo::case_schema())
-        std::cout << k.section << "." << k.key << "  [" << k.unit << "]  default " << k.default_value
-                  << "  range " << k.range << "  " << k.description << "\n";
+        std::cout << k.section << "." << k.key << "  [" << k.unit << "]  default "
+                  << k.default_value << "  range " << k.range << "  " << k.description << "\n";
       return 0;
     }
+    if (*report_cmd) return run_report(report_dir);
     if (*dem_cmd) {
-      const silo::Case c = load_validated(dem_args);
-      run_dem(c, out_dir(dem_args, c), dem_args.jobs);
+      const silo::Case c = load_validated(dem_args, false);
+      run_dem(c, out_dir(dem_args, c), dem_args, mpi);
+      return 0;
+    }
+    if (*cont_cmd) {
+      const silo::Case c = load_validated(cont_args, true);
+      silo::continuum::PetscSession petsc(&petsc_argc, &petsc_argv_ptr);
+      run_continuum(c, out_dir(cont_args, c), mpi.rank);
       return 0;
     }
     if (*run_cmd) {
-      const silo::Case c = load_validated(run_args);
+      const silo::Case c = load_validated(run_args, true);
       const auto dir = out_dir(run_args, c);
-      run_dem(c, dir, run_args.jobs);
-      std::cout << "skipped: the continuum solver, the comparison and the report are not built "
-                   "yet; only the DEM part ran\n";
-      return 0;
+      const auto dem = run_dem(c, dir, run_args, mpi);
+      nlohmann::json continuum;
+      {
+        silo::continuum::PetscSession petsc(&petsc_argc, &petsc_argv_ptr);
+        continuum = run_continuum(c, dir, mpi.rank);
+      }
+      if (mpi.rank != 0) return 0;
+      const auto comparison = silo::compare_summaries(dem, continuum);
+      silo::write_file_atomically(dir / "compare" / "summary.json", comparison.dump(2) + "\n");
+      std::cout << "compare: wrote " << (dir / "compare" / "summary.json").string() << "\n";
+      const int report = run_report(dir);
+      if (report == 0) std::cout << "report: " << (dir / "report.html").string() << "\n";
+      return report == 0 ? 0 : 1;
     }
     if (*bench_cmd) {
       silo::Progress progress(std::cerr);
@@ -141,6 +245,9 @@ int main(int argc, char** argv) {
   } catch (const silo::CaseError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kInvalidInput;
+  } catch (const silo::dem::Interrupted& e) {
+    std::cerr << "interrupted: " << e.what() << "\ncontinue with the same command and --resume\n";
+    return kInterrupted;
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 1;

@@ -43,6 +43,10 @@ SiloAnalysis analyse_silo(const FieldSet& fs, const std::vector<double>& base_pr
   const double y_lo = std::isfinite(a.y_t_axis) ? std::max(a.y_t_axis + 5, shape.fill_height / 3)
                                                 : shape.fill_height / 3;
   const double y_hi = shape.fill_height - 5;
+  if (!fs.has("phi")) {  // the continuum has no packing fraction
+    a.phi_bulk = std::numeric_limits<double>::quiet_NaN();
+    return a;
+  }
   const auto& phi = fs.at("phi").value;
   double sum = 0;
   std::size_t n = 0;

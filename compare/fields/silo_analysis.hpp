@@ -23,7 +23,7 @@ struct SiloAnalysis {
   double sigma_yy_at_y_t_axis = 0;        // [rho g d]
   double sigma_yy_base_mean = 0;          // mean of the base profile over the base excluding 3 d
                                           // next to the orifice corners and the side walls
-  double phi_bulk = 0;                    // mean phi over the bulk region below
+  double phi_bulk = 0;                    // mean phi over the bulk region below (NaN without phi)
 };
 
 // The bulk region: |x| <= W/2 - 3 and max(y_t0 + 5, H/3) <= y <= H - 5 (cell centres); if y_t0

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import math
+import os
 import textwrap
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,9 +19,17 @@ from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 
 from siloflow_io import write_atomically  # noqa: E402
 
+def _dpi() -> float:
+    """PNG resolution: 110 dpi, or the environment variable SILOFLOW_FIG_DPI (e.g. 200 for print)."""
+    try:
+        return max(30.0, float(os.environ.get("SILOFLOW_FIG_DPI", "110")))
+    except ValueError:
+        return 110.0
+
+
 plt.rcParams.update({
     "font.size": 10, "axes.titlesize": 10, "axes.labelsize": 10, "legend.fontsize": 8,
-    "figure.dpi": 100, "savefig.dpi": 110, "axes.grid": False,
+    "figure.dpi": 100, "savefig.dpi": _dpi(), "axes.grid": False,
 })
 
 # DEM: filled markers with error bars; continuum: lines (or open markers) in the same colour.

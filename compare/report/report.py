@@ -172,7 +172,7 @@ def side_details(res: Result) -> str:
         for side in SIDES:
             s = res.sides[side].summary or {}
             v = s.get(key)
-            if isinstance(v, bool) or v is None or isinstance(v, str):
+            if isinstance(v, (bool, int, str)) or v is None:
                 vals.append("n/a" if v is None else str(v))
             else:
                 vals.append(fmt_pm(*value_err(s, key)))

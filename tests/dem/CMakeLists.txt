@@ -4,3 +4,6 @@ siloflow_add_test(test_dem_silo SOURCES test_silo_balances.cpp LABELS verify;cas
 siloflow_add_test(test_case_validation SOURCES test_case_validation.cpp LABELS unit LIBS silo::dem)
 add_dependencies(test_case_validation siloflow)  # the command-line test runs the program
 siloflow_add_test(test_dem_coarse_graining SOURCES test_coarse_graining.cpp LABELS verify LIBS silo::dem)
+siloflow_add_test(test_dem_checkpoint SOURCES test_checkpoint.cpp LABELS case LIBS silo::dem)
+siloflow_add_test(test_dem_mpi SOURCES test_mpi_ensemble.cpp LABELS mpi LIBS silo::dem
+                  NO_GTEST_MAIN MPI_RANKS 2)

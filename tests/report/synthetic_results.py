@@ -181,10 +181,12 @@ def make_result_dir(d: Path, W=40.0, D=14.0, H=60.0, sides=("dem", "continuum"),
     return numbers
 
 
-def make_sweep_dir(sd: Path, W=40.0):
-    """Janssen arm D = 14, H = 50, 100, 150; Beverloo arm H = 100, D = 10, 12, 14 (shared point)."""
+def make_sweep_dir(sd: Path, W=40.0, points=None):
+    """Default points: a Janssen arm D = 14, H = 50, 100, 150 and a Beverloo arm H = 100,
+    D = 10, 12, 14 (sharing D = 14, H = 100); `points` = [(D, H), ...] replaces them."""
     sd.mkdir(parents=True, exist_ok=True)
-    pts = sorted({(14.0, 50.0), (14.0, 100.0), (14.0, 150.0), (10.0, 100.0), (12.0, 100.0)})
+    pts = sorted(set(points) if points else {(14.0, 50.0), (14.0, 100.0), (14.0, 150.0), (10.0, 100.0),
+                                              (12.0, 100.0)})
     listing = []
     for D, H in pts:
         rel = f"points/D{D:g}_H{H:g}"

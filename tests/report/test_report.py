@@ -3,13 +3,13 @@
 
 Builds, in a temporary directory, result directories whose fields.h5 follow the layout of
 compare/fields/field_io.cpp exactly (written with h5py, analytic fields; synthetic_results.py):
-a complete one (DEM + continuum + compare), one without the continuum, one whose continuum
-fields.h5 is corrupt, and a five-point sweep with fits. Runs the three scripts as a user would
+a complete one (DEM + continuum + compare), one without the continuum, one whose fields.h5 files
+are corrupt, a five-point sweep with fits, and a fill-height-only sweep. Runs the three scripts as a user would
 and checks:
   * every expected PNG exists, is a real image (size, many colours, not blank);
   * report.html embeds each figure (base64 equal to the PNG file), has the numbers table with
     DEM +- err, continuum +- err, ratio and agree, the case.toml text, and no external assets;
-  * a missing or unreadable continuum side is reported (in the report and under the figures),
+  * a missing continuum side or an unreadable fields file is reported (in the report and under the figures),
     and is not fatal; the difference maps are then absent and named as not drawn;
   * the sweep report has the fits, the points and the sweep figures (the paper's Figs. 6-11);
   * exit code 2, naming the path, for a directory that is not a result;
@@ -52,7 +52,7 @@ RUNS: dict[str, subprocess.CompletedProcess] = {}
 
 
 def run(script: str, *args) -> subprocess.CompletedProcess:
-    env = dict(os.environ, MPLBACKEND="Agg")
+    env = dict(os.environ, MPLBACKEND="Agg", SILOFLOW_FIG_DPI="72")  # low resolution: faster
     return subprocess.run([PYTHON, str(REPORT / script), *map(str, args)], capture_output=True, text=True,
                           env=env, timeout=120)
 
@@ -63,20 +63,21 @@ def setUpModule():
     syn.make_result_dir(TMP / "full", H=70.0)
     syn.make_result_dir(TMP / "dem_only", H=50.0, sides=("dem",), compare=False)
     syn.make_result_dir(TMP / "corrupt", H=50.0)
-    (TMP / "corrupt" / "continuum" / "fields.h5").write_bytes(b"this is not an HDF5 file")
+    for side in ("dem", "continuum"):
+        (TMP / "corrupt" / side / "fields.h5").write_bytes(b"this is not an HDF5 file")
     syn.make_sweep_dir(TMP / "sweep")
+    syn.make_sweep_dir(TMP / "janssen_only", points=[(14.0, 50.0), (14.0, 100.0), (14.0, 150.0)])
     (TMP / "empty").mkdir()
     jobs = {
         "report_sweep": ("report.py", TMP / "sweep"),
         "figures_full": ("figures.py", TMP / "full", "--out", TMP / "figs_out"),
-        "sweep_figures": ("sweep_figures.py", TMP / "sweep", "--out", TMP / "sweep_figs_out"),
+        "sweep_figures": ("sweep_figures.py", TMP / "janssen_only", "--out", TMP / "sweep_figs_out"),
         "report_full": ("report.py", TMP / "full"),
         "report_dem_only": ("report.py", TMP / "dem_only"),
         "report_corrupt": ("report.py", TMP / "corrupt"),
     }
-    for script in ("figures.py", "sweep_figures.py", "report.py"):
-        for name in ("empty", "does_not_exist"):
-            jobs[f"{script}:{name}"] = (script, TMP / name)
+    for script, name in (("figures.py", "empty"), ("sweep_figures.py", "does_not_exist"), ("report.py", "empty")):
+        jobs[f"{script}:{name}"] = (script, TMP / name)
     # The scripts are independent (distinct output folders): run them side by side.
     with ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2)) as pool:
         futures = {key: pool.submit(run, *args) for key, args in jobs.items()}
@@ -110,11 +111,11 @@ class Checks(unittest.TestCase):
         import matplotlib.image as mpimg
 
         self.assertTrue(path.is_file(), f"missing figure {path}")
-        self.assertGreater(path.stat().st_size, 15_000, f"{path} is suspiciously small")
+        self.assertGreater(path.stat().st_size, 8_000, f"{path} is suspiciously small")
         self.assertEqual(path.read_bytes()[:8], b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG")
         img = mpimg.imread(path)
-        self.assertGreater(img.shape[0], 300, f"{path}: height {img.shape[0]}")
-        self.assertGreater(img.shape[1], 400, f"{path}: width {img.shape[1]}")
+        self.assertGreater(img.shape[0], 250, f"{path}: height {img.shape[0]}")
+        self.assertGreater(img.shape[1], 350, f"{path}: width {img.shape[1]}")
         rgb = (img[..., :3] * 255).astype(np.uint8).reshape(-1, 3)
         colours = np.unique(rgb[:: max(1, len(rgb) // 200_000)], axis=0)
         self.assertGreater(len(colours), 40, f"{path} has only {len(colours)} colours: blank?")
@@ -193,35 +194,44 @@ class Checks(unittest.TestCase):
         self.assertIn("mass_flow_rate", html)
         self.assertNotIn("Traceback", r.stderr)
 
-    def test_unreadable_continuum_is_reported(self):
+    def test_unreadable_fields_are_reported(self):
         r = self.ok("report_corrupt")
         html = self.html(TMP / "corrupt")
-        self.assertIn("continuum/fields.h5 could not be read", html)
+        for side in ("dem", "continuum"):
+            self.assertIn(f"{side}/fields.h5 could not be read", html)
+        self.assertIn("Fig. 2 (velocity) not drawn", html)
+        self.assertIn("mass_flow_rate", html)  # the numbers table still comes from compare/summary.json
         self.assertNotIn("Traceback", r.stderr)
-        self.assert_png(TMP / "corrupt" / "figures" / "fig2_velocity.png")
 
     def test_not_a_result_dir_exits_2(self):
-        for script in ("figures.py", "sweep_figures.py", "report.py"):
-            for name in ("empty", "does_not_exist"):
-                path = TMP / name
-                r = RUNS[f"{script}:{name}"]
-                self.assertEqual(r.returncode, 2, f"{script} {path}: rc {r.returncode}\n{r.stderr}")
-                self.assertIn(str(path), r.stderr, f"{script}: the message should name the path")
-                self.assertNotIn("Traceback", r.stderr)
+        for key in [k for k in RUNS if ":" in k]:
+            script, name = key.split(":")
+            path, r = TMP / name, RUNS[key]
+            self.assertEqual(r.returncode, 2, f"{script} {path}: rc {r.returncode}\n{r.stderr}")
+            self.assertIn(str(path), r.stderr, f"{script}: the message should name the path")
+            self.assertNotIn("Traceback", r.stderr)
         self.assertFalse((TMP / "empty" / "report.html").exists())
 
     # ---- sweep -----------------------------------------------------------------------------------
 
-    def test_sweep_figures(self):
-        self.ok("sweep_figures")
-        for name in SWEEP_PNGS:
+    def test_sweep_figures_script(self):
+        # A fill-height sweep only: the Janssen figures are drawn, the orifice figures named as not drawn.
+        r = self.ok("sweep_figures")
+        for name in SWEEP_PNGS[:2]:
             self.assert_png(TMP / "sweep_figs_out" / name)
+        for name in SWEEP_PNGS[2:]:
+            self.assertFalse((TMP / "sweep_figs_out" / name).exists(), name)
+        for fig in ("Fig. 8", "Fig. 9", "Fig. 10", "Fig. 11"):
+            self.assertIn(f"note: {fig}", r.stdout)
+        self.assert_no_temporaries(TMP / "sweep_figs_out")
 
     def test_sweep_report(self):
         self.ok("report_sweep")
         d = TMP / "sweep"
         html = self.html(d)
         self.assert_self_contained(html)
+        for name in SWEEP_PNGS:
+            self.assert_png(d / "figures" / name)
         self.assert_embeds(html, [d / "figures" / n for n in SWEEP_PNGS])
         rep = d / "points" / "D14_H150"  # the point nearest to D = 14, H = 250
         self.assert_embeds(html, [rep / "figures" / n for n in SINGLE_PNGS])

@@ -1,0 +1,84 @@
+// Checkpoint/resume identity (issue 3): a run interrupted and resumed, twice, gives exactly the
+// result of an uninterrupted run of the same binary.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "compare/case/case_file.hpp"
+#include "dem/discharge_run.hpp"
+
+namespace silo::dem {
+namespace {
+
+Case small_silo() {
+  Case c;
+  c.silo.width = 20;
+  c.silo.orifice = 8;
+  c.silo.fill_height = 15;
+  c.dem.settle_time = 20;
+  c.dem.transient_time = 4;
+  c.dem.average_time = 6;
+  c.dem.block_time = 1.5;
+  return c;
+}
+
+TEST(Checkpoint, InterruptedAndResumedRunIsIdenticalToAnUninterruptedOne) {
+  const Case c = small_silo();
+  const auto dir = std::filesystem::temp_directory_path() / "siloflow_checkpoint_test";
+  std::filesystem::remove_all(dir);
+  const auto file = dir / "run.ckpt";
+
+  const RunResult reference = run_discharge(c, 0, nullptr);
+
+  // Stop while settling, again in the transient, and again in the steady window.
+  const double stop_times[] = {3.0, reference.window_start - 2.0, reference.window_start + 3.0};
+  RunControl control{file, false, 0, nullptr};
+  bool interrupted = false;
+  int interruptions = 0;
+  RunResult resumed;
+  for (double stop_time : stop_times) {
+    control.stop_at_time = stop_time;
+    try {
+      resumed = run_discharge(c, 0, nullptr, control);
+      interrupted = false;
+      break;
+    } catch (const Interrupted&) {
+      interrupted = true;
+      ++interruptions;
+      ASSERT_TRUE(std::filesystem::exists(file));
+    }
+    control.resume = true;
+  }
+  if (interrupted) {
+    control.stop_at_time = std::numeric_limits<double>::infinity();
+    resumed = run_discharge(c, 0, nullptr, control);
+  }
+  EXPECT_EQ(interruptions, 3);
+  EXPECT_EQ(resumed.mass_flow_rate, reference.mass_flow_rate);
+  EXPECT_EQ(resumed.sample_outflow_rate, reference.sample_outflow_rate);
+  EXPECT_EQ(resumed.phi0, reference.phi0);
+  EXPECT_EQ(resumed.steps, reference.steps);
+  EXPECT_EQ(resumed.reinserted, reference.reinserted);
+  EXPECT_EQ(resumed.neighbor_builds, reference.neighbor_builds);
+  ASSERT_EQ(resumed.field_blocks.size(), reference.field_blocks.size());
+  for (std::size_t b = 0; b < reference.field_blocks.size(); ++b) {
+    EXPECT_EQ(resumed.field_blocks[b].cells, reference.field_blocks[b].cells) << "block " << b;
+    EXPECT_EQ(resumed.field_blocks[b].base_fy, reference.field_blocks[b].base_fy);
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Checkpoint, ACheckpointOfAnotherCaseIsRefused) {
+  Case c = small_silo();
+  const auto dir = std::filesystem::temp_directory_path() / "siloflow_checkpoint_mismatch";
+  std::filesystem::remove_all(dir);
+  RunControl control{dir / "run.ckpt", false, 0, nullptr, 1.0};
+  EXPECT_THROW(run_discharge(c, 0, nullptr, control), Interrupted);
+  c.silo.orifice = 9;
+  control.resume = true;
+  EXPECT_THROW(run_discharge(c, 0, nullptr, control), CaseError);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace silo::dem
