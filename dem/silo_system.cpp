@@ -103,63 +103,76 @@ void SiloSystem::advance_and_record(double duration) {
   record_next_ = false;
 }
 
-// Velocity Verlet: half kick, drift, forces at the new positions (with the half-step velocities
-// in the dashpots), half kick. The drift loop also tracks the largest displacement since the last
-// list build, the mass crossing y = 0 and grains that have left, so the state is read once.
-void SiloSystem::step() {
-  const std::size_t n = p_.size();
-  const double h = 0.5 * dt_;
-  double* __restrict x = p_.x.data();
-  double* __restrict y = p_.y.data();
-  double* __restrict vx = p_.vx.data();
-  double* __restrict vy = p_.vy.data();
-  double* __restrict w = p_.omega.data();
-  const double* __restrict fx = p_.fx.data();
-  const double* __restrict fy = p_.fy.data();
-  const double* __restrict tq = p_.torque.data();
-  const double* __restrict im = p_.inv_mass.data();
-  const double* __restrict ii = p_.inv_inertia.data();
-  const double* __restrict m = p_.mass.data();
-  const double* __restrict xr = p_.x_ref.data();
-  const double* __restrict yr = p_.y_ref.data();
-  double max_d2 = 0, crossed = 0;
-  bool any_exit = false;
+namespace {
+
+// v += (dt/2) F / m and w += (dt/2) tau / I.
+void half_kick(std::size_t n, double h, double* __restrict vx, double* __restrict vy,
+               double* __restrict w, const double* __restrict fx, const double* __restrict fy,
+               const double* __restrict tq, const double* __restrict im,
+               const double* __restrict ii) {
   for (std::size_t i = 0; i < n; ++i) {
     vx[i] += h * fx[i] * im[i];
     vy[i] += h * fy[i] * im[i];
     w[i] += h * tq[i] * ii[i];
-    const double y_old = y[i];
-    x[i] += dt_ * vx[i];
-    y[i] += dt_ * vy[i];
-    crossed += (y_old >= 0.0 && y[i] < 0.0) ? m[i] : 0.0;
-    crossed -= (y_old < 0.0 && y[i] >= 0.0) ? m[i] : 0.0;
-    const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-    max_d2 = std::max(max_d2, ddx * ddx + ddy * ddy);
-    any_exit |= y[i] < kExitDepth;
   }
-  outflow_mass_ += crossed;
+}
+
+struct DriftSummary {
+  double max_d2 = 0;   // largest squared displacement since the list build (outflow excluded)
+  double crossed = 0;  // net mass through y = 0, downwards positive
+  double lowest = 0;   // lowest centre of a grain that is not parked
+};
+
+// x += dt v, reading the state once for the list-rebuild, outflow and exit bookkeeping.
+// Vectorises: the file is compiled with reassociation allowed for these reductions
+// (dem/CMakeLists.txt); their order is still fixed by the build, so a run stays deterministic.
+DriftSummary drift(std::size_t n, double dt, double* __restrict x, double* __restrict y,
+                   const double* __restrict vx, const double* __restrict vy,
+                   const double* __restrict m, const double* __restrict xr,
+                   const double* __restrict yr, double outflow_depth, double parked_below) {
+  double max_d2 = 0, crossed = 0, lowest = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double y_old = y[i];
+    const double y_new = y_old + dt * vy[i];
+    const double x_new = x[i] + dt * vx[i];
+    x[i] = x_new;
+    y[i] = y_new;
+    // +m for a downward crossing of y = 0, -m for an upward one, 0 otherwise.
+    const double down = y_old >= 0.0 ? 1.0 : 0.0, up = y_new >= 0.0 ? 1.0 : 0.0;
+    crossed += m[i] * (down - up);
+    const double ddx = x_new - xr[i], ddy = y_new - yr[i];
+    const double d2 = y_new > outflow_depth ? ddx * ddx + ddy * ddy : 0.0;
+    max_d2 = std::max(max_d2, d2);
+    lowest = std::min(lowest, y_new > parked_below ? y_new : 0.0);
+  }
+  return {max_d2, crossed, lowest};
+}
+
+}  // namespace
+
+// Velocity Verlet: half kick, drift, forces at the new positions (with the half-step velocities
+// in the dashpots), half kick. The drift also tracks the largest displacement since the last
+// list build, the mass crossing y = 0 and grains that have left, so the state is read once.
+void SiloSystem::step() {
+  const std::size_t n = p_.size();
+  const double h = 0.5 * dt_;
+  half_kick(n, h, p_.vx.data(), p_.vy.data(), p_.omega.data(), p_.fx.data(), p_.fy.data(),
+            p_.torque.data(), p_.inv_mass.data(), p_.inv_inertia.data());
+  const DriftSummary d = drift(n, dt_, p_.x.data(), p_.y.data(), p_.vx.data(), p_.vy.data(),
+                               p_.mass.data(), p_.x_ref.data(), p_.y_ref.data(), kOutflowDepth,
+                               0.5 * kParkedY);
+  outflow_mass_ += d.crossed;
   ++steps_;
-  if (any_exit) {
+  if (d.lowest < kExitDepth) {
     for (std::size_t i = 0; i < n; ++i)
-      if (p_.y[i] < kExitDepth) park(i);
+      if (p_.y[i] < kExitDepth && p_.y[i] > 0.5 * kParkedY) park(i);
   }
   const bool park_expired = !parked_.empty() && steps_ - first_park_step_ >= kMaxParkSteps;
-  if (rebuild_due_ || park_expired || max_d2 > 0.25 * skin_ * skin_) rebuild();
+  if (rebuild_due_ || park_expired || d.max_d2 > 0.25 * skin_ * skin_) rebuild();
   if (record_next_) compute_forces<true>();
   else compute_forces<false>();
-  double* __restrict fx2 = p_.fx.data();
-  double* __restrict fy2 = p_.fy.data();
-  double* __restrict tq2 = p_.torque.data();
-  vx = p_.vx.data();
-  vy = p_.vy.data();
-  w = p_.omega.data();
-  im = p_.inv_mass.data();
-  ii = p_.inv_inertia.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    vx[i] += h * fx2[i] * im[i];
-    vy[i] += h * fy2[i] * im[i];
-    w[i] += h * tq2[i] * ii[i];
-  }
+  half_kick(n, h, p_.vx.data(), p_.vy.data(), p_.omega.data(), p_.fx.data(), p_.fy.data(),
+            p_.torque.data(), p_.inv_mass.data(), p_.inv_inertia.data());
 }
 
 // A parked grain sits far outside the silo, at rest and out of every contact, until reinserted.
@@ -167,7 +180,7 @@ void SiloSystem::park(std::size_t i) {
   if (parked_.empty()) first_park_step_ = steps_;
   parked_.push_back(static_cast<std::uint32_t>(i));
   p_.x[i] = p_.x_ref[i] = 1e9 + 4.0 * static_cast<double>(p_.id[i]);
-  p_.y[i] = p_.y_ref[i] = 1e9;
+  p_.y[i] = p_.y_ref[i] = kParkedY;
   p_.vx[i] = p_.vy[i] = p_.omega[i] = 0;
 }
 
@@ -176,10 +189,10 @@ void SiloSystem::reinsert_parked() {
   const double half = geometry_.half_width();
   const double band_lo = surface_ + kInsertGap;
   // Grains that could overlap a new one in the band: everything above the band's floor minus a
-  // diameter (parked grains excluded).
+  // diameter (parked grains lie far below).
   std::vector<std::uint32_t> nearby;
   for (std::size_t j = 0; j < p_.size(); ++j)
-    if (p_.y[j] > band_lo - 1.2 && p_.y[j] < 1e8) nearby.push_back(static_cast<std::uint32_t>(j));
+    if (p_.y[j] > band_lo - 1.2) nearby.push_back(static_cast<std::uint32_t>(j));
   for (const std::uint32_t i : parked_) {
     const double r = p_.radius[i];
     std::uniform_real_distribution<double> ux(-half + r, half - r);
@@ -213,7 +226,7 @@ double pile_surface(const Particles& p, double width) {
   constexpr double kDense = 0.5;
   std::vector<double> slab_area;
   for (std::size_t i = 0; i < p.size(); ++i) {
-    if (p.y[i] < 0 || p.y[i] > 1e8) continue;  // below the base, or parked
+    if (p.y[i] < 0) continue;  // below the base, or parked
     const auto k = static_cast<std::size_t>(p.y[i]);
     if (k >= slab_area.size()) slab_area.resize(k + 1, 0.0);
     slab_area[k] += p.mass[i];  // rho = 1: mass = area
@@ -321,6 +334,7 @@ void SiloSystem::wall_forces() {
   };
   for (const std::uint32_t i : list_.near_wall) {
     const double xi = p_.x[i], yi = p_.y[i], ri = p_.radius[i];
+    if (yi < 0.5 * kParkedY) continue;  // parked since the list was built: out of the silo
     if (const double d = ri - (xi + half); d > 0) apply(i, d, 1, 0, loads_.side_fy, WallKind::side);
     if (const double d = ri - (half - xi); d > 0) apply(i, d, -1, 0, loads_.side_fy, WallKind::side);
     if (closed || (std::fabs(xi) >= half_d && yi > 0)) {

@@ -60,7 +60,12 @@ class SiloSystem {
   static constexpr double kExitDepth = -3.0;     // grains below this have left the silo [d]
   static constexpr double kInsertGap = 1.0;      // band starts this far above the surface [d]
   static constexpr double kInsertBand = 3.0;     // band height [d]
-  static constexpr std::int64_t kMaxParkSteps = 200;  // a parked grain waits at most this long
+  static constexpr double kParkedY = -1e9;       // parked grains wait here, out of every contact
+  static constexpr std::int64_t kMaxParkSteps = 1000;  // a parked grain waits at most this long
+  // Grains more than a diameter below the base are in free fall out of the silo: they touch only
+  // each other, so their displacement does not trigger list rebuilds (the fastest grains of the
+  // system would otherwise set the rebuild rate).
+  static constexpr double kOutflowDepth = -1.5;
 
   SiloSystem(const Case& c, Particles grains, std::uint64_t seed);
 
