@@ -139,6 +139,7 @@ TEST(SmokeSilo, GrainCountAndIdentitiesAreConserved) {
   settle(s, c, settled, nullptr, "smoke");
   s.open_orifice();
   s.advance(8.0);
+  s.rebuild_now();  // reinserts the grains parked since they left
   ASSERT_GT(s.reinserted(), 0);
   std::vector<int> seen(s.particles().size(), 0);
   for (auto id : s.particles().id) ++seen[static_cast<std::size_t>(id)];
