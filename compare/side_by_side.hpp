@@ -13,4 +13,9 @@ namespace silo {
 // its discretisation error is not included (docs/validation.md gives its grid convergence).
 nlohmann::json compare_summaries(const nlohmann::json& dem, const nlohmann::json& continuum);
 
+// One compared quantity in that structure from values and standard errors (NaN = unknown); the
+// sweep's fitted C', k and K, where both sides have fit errors, use it directly.
+nlohmann::json compare_quantity(double dem, double dem_stderr, double continuum,
+                                double continuum_stderr);
+
 }  // namespace silo

@@ -222,15 +222,22 @@ EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress,
 
 namespace {
 
-ScalarEstimate estimate(double value, const std::vector<double>& replica_values) {
+// Jackknife: theta_(i) are the leave-one-out estimates, stderr^2 = (n-1)/n sum (theta_(i) - mean)^2.
+ScalarEstimate estimate(double value, const std::vector<double>& leave_one_out) {
   ScalarEstimate est;
   est.value = value;
   std::vector<double> finite;
-  for (double v : replica_values)
+  for (double v : leave_one_out)
     if (std::isfinite(v)) finite.push_back(v);
   est.replicas = finite.size();
-  est.stderr_value = finite.size() >= 2 ? mean_across_runs(finite).std_error
-                                        : std::numeric_limits<double>::quiet_NaN();
+  est.stderr_value = std::numeric_limits<double>::quiet_NaN();
+  if (finite.size() >= 2) {
+    const double n = static_cast<double>(finite.size());
+    double mean = 0, ss = 0;
+    for (double v : finite) mean += v / n;
+    for (double v : finite) ss += (v - mean) * (v - mean);
+    est.stderr_value = std::sqrt((n - 1) / n * ss);
+  }
   return est;
 }
 
@@ -277,13 +284,21 @@ EnsembleFields ensemble_fields(const Case& c, const std::vector<RunResult>& runs
   out.base_stress = base_stress_profile(total);
   out.analysis = analyse_silo(out.fields, out.base_stress, shape, critical);
 
+  // Field errors: the spread of the replicas' fields. Scalar errors: jackknife over the replicas
+  // (each leave-one-out ensemble analysed like the whole), since y_t0 from a single replica's
+  // noisy gradient field can jump to a spurious crossing while the ensemble's stays put.
   std::vector<FieldSet> replica_fields;
   std::vector<double> y_t, sigma_base, sigma_t, phi;
   std::vector<std::vector<double>> base_profiles;
   for (const CoarseSums& r : replicas) {
     replica_fields.push_back(fields_from_sums(r));
     base_profiles.push_back(base_stress_profile(r));
-    const SiloAnalysis a = analyse_silo(replica_fields.back(), base_profiles.back(), shape, critical);
+    CoarseSums rest = total;
+    for (std::size_t k = 0; k < rest.cells.size(); ++k) rest.cells[k] -= r.cells[k];
+    for (std::size_t k = 0; k < rest.base_fy.size(); ++k) rest.base_fy[k] -= r.base_fy[k];
+    rest.snapshots -= r.snapshots;
+    const FieldSet rest_fields = fields_from_sums(rest);
+    const SiloAnalysis a = analyse_silo(rest_fields, base_stress_profile(rest), shape, critical);
     y_t.push_back(a.y_t_axis);
     sigma_base.push_back(a.sigma_yy_base_mean);
     sigma_t.push_back(a.sigma_yy_at_y_t_axis);
@@ -326,6 +341,8 @@ nlohmann::json summary_json(const Case& c, const EnsembleResult& e) {
   put("sigma_yy_at_y_t_axis", e.fields.sigma_yy_at_y_t_axis);
   put("phi_bulk", e.fields.phi_bulk);
   j["field_errors_from"] = e.fields.replicas;
+  j["scalar_errors"] = "jackknife over the " + e.fields.replicas +
+                       " (y_t_axis, sigma_yy_at_y_t_axis, sigma_yy_base_mean, phi_bulk)";
   j["critical_gradient"] = c.coarse_graining.critical_gradient;
   j["n_particles"] = e.runs.front().n_particles;
   j["runs"] = e.runs.size();

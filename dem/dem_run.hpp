@@ -23,8 +23,8 @@ void validate(const Case& c);
 // paper's units (eta_n in m sqrt(g/d), m the mean grain mass).
 nlohmann::json derived_quantities(const Case& c);
 
-// A scalar with its standard error over the replicas it was measured in (runs, or the blocks of a
-// single run); replicas where it is undefined (NaN) are left out and counted.
+// A scalar with its jackknife standard error over the replicas (runs, or the blocks of a single
+// run); leave-one-out estimates where it is undefined (NaN) are left out and counted.
 struct ScalarEstimate {
   double value = 0, stderr_value = 0;
   std::size_t replicas = 0;

@@ -197,11 +197,13 @@ RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progres
   };
   auto last_checkpoint = Clock::now();
 
+  // Throughput shown in the progress line: steps since this process started the run.
+  const std::int64_t steps_at_start = s.steps();
   auto report = [&](const char* phase, double done, double total) {
     if (!progress) return;
     const double rate = static_cast<double>(res.n_particles) *
-                        static_cast<double>(s.steps() - st.discharge_step0) /
-                        std::max(discharge_wall(), 1e-9);
+                        static_cast<double>(s.steps() - steps_at_start) /
+                        std::max(seconds_since(wall0), 1e-9);
     progress->update(task, phase, done, total, rate, "particle-steps/s");
   };
 

@@ -283,7 +283,8 @@ void SiloSystem::compute_forces() {
       const double d2 = dx * dx + dy * dy;
       if (d2 >= sum * sum) continue;
       const double dist = std::sqrt(d2);
-      const double nx = dx / dist, ny = dy / dist;
+      const double inv_dist = 1.0 / dist;
+      const double nx = dx * inv_dist, ny = dy * inv_dist;
       const double dvx = vxi - vx[j], dvy = vyi - vy[j];
       const double vn = dvx * nx + dvy * ny;
       const double vt = -dvx * ny + dvy * nx - (ri * wi + r[j] * w[j]);

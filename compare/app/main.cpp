@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <mpi.h>
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdlib>
@@ -14,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "compare/app/commands.hpp"
+#include "compare/calibration/calibration.hpp"
 #include "compare/case/case_file.hpp"
 #include "compare/io/atomic_file.hpp"
 #include "compare/io/progress.hpp"
@@ -129,12 +132,42 @@ nlohmann::json run_continuum(const silo::Case& c, const std::filesystem::path& d
   return result.summary;
 }
 
-int run_report(const std::filesystem::path& dir) {
-  const std::string cmd = "/usr/bin/python3 '" SILOFLOW_SOURCE_DIR "/compare/report/report.py' '" +
-                          dir.string() + "'";
-  const int status = std::system(cmd.c_str());
-  if (status == -1 || !WIFEXITED(status)) return 1;
-  return WEXITSTATUS(status);
+// The DEM's mu(I) fit from DIR/dem/fields.h5 (rank 0), into the case's [rheology] on every rank.
+// Returns the note for compare/summary.json. Throws std::runtime_error when it cannot be made or
+// gives parameters the continuum cannot use.
+nlohmann::json apply_calibration(silo::Case& c, const std::filesystem::path& dir, const MpiSession& mpi) {
+  double fit[4] = {0, 0, 0, 0};  // ok, mu_s, mu_2, I0
+  std::string why;
+  nlohmann::json note;
+  if (mpi.rank == 0) {
+    try {
+      const auto r = silo::calibrate_result_dir(dir);
+      fit[0] = r.fit.status.converged ? 1 : 0;
+      fit[1] = r.fit.mu_s.value;
+      fit[2] = r.fit.mu_2.value;
+      fit[3] = r.fit.I0.value;
+      if (!r.fit.status.converged) why = "the mu(I) fit did not converge: " + r.fit.status.message;
+      note = silo::calibration_json(r);
+      std::cout << "calibrate: mu_s " << r.fit.mu_s.value << " +- " << r.fit.mu_s.error << ", mu_2 "
+                << r.fit.mu_2.value << " +- " << r.fit.mu_2.error << ", I0 " << r.fit.I0.value << " +- "
+                << r.fit.I0.error << " from " << r.cells_used << " cells, I in [" << r.fit.I_min << ", "
+                << r.fit.I_max << "]; wrote " << (dir / "calibration").string() << "/rheology.toml\n";
+    } catch (const std::exception& e) {
+      why = e.what();
+    }
+  }
+  if (mpi.active) MPI_Bcast(fit, 4, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+  if (fit[0] != 1) throw std::runtime_error("calibration failed" + (why.empty() ? std::string(" on rank 0") : ": " + why));
+  if (!(fit[2] > fit[1] && fit[1] > 0 && fit[3] > 0))
+    throw std::runtime_error("the calibrated mu(I) (mu_s " + std::to_string(fit[1]) + ", mu_2 " +
+                             std::to_string(fit[2]) + ", I0 " + std::to_string(fit[3]) +
+                             ") is not usable by the continuum (needs 0 < mu_s < mu_2, I0 > 0); see " +
+                             (dir / "calibration" / "calibration.json").string());
+  c.rheology.mu_s = fit[1];
+  c.rheology.mu_2 = fit[2];
+  c.rheology.I0 = fit[3];
+  return {{"source", "calibrated from " + (dir / "dem" / "fields.h5").string() + " (calibration/)"},
+          {"mu_s", fit[1]}, {"mu_2", fit[2]}, {"I0", fit[3]}, {"calibration", note}};
 }
 
 int cmd_check(const CaseArgs& a) {
@@ -147,6 +180,18 @@ int cmd_check(const CaseArgs& a) {
 
 }  // namespace
 
+namespace siloapp {
+
+int run_report(const std::filesystem::path& dir) {
+  const std::string cmd = "/usr/bin/python3 '" SILOFLOW_SOURCE_DIR "/compare/report/report.py' '" +
+                          dir.string() + "'";
+  const int status = std::system(cmd.c_str());
+  if (status == -1 || !WIFEXITED(status)) return 1;
+  return WEXITSTATUS(status);
+}
+
+}  // namespace siloapp
+
 int main(int argc, char** argv) {
   CLI::App app{"siloflow: 2D silo discharge by DEM and mu(I) continuum, compared"};
   app.require_subcommand(1);
@@ -157,6 +202,22 @@ int main(int argc, char** argv) {
 
   auto* run_cmd = app.add_subcommand("run", "the main job: DEM, continuum, comparison and report");
   add_case_args(run_cmd, run_args, true);
+  bool calibrated = false;
+  run_cmd->add_flag("--calibrated", calibrated,
+                    "run the continuum with the mu(I) calibrated from the DEM's fields (DIR/calibration/)");
+  siloapp::SweepArgs sweep_args;
+  auto* sweep_cmd = app.add_subcommand("sweep", "run a sweep over orifice sizes and/or fill heights, then fit");
+  sweep_cmd->add_option("sweep", sweep_args.file, "sweep file (TOML)")->required();
+  sweep_cmd->add_option("--out", sweep_args.out, "sweep directory (default out/<sweep file stem>)");
+  sweep_cmd->add_option("--jobs,-j", sweep_args.jobs, "points at once on this process (per MPI rank)")
+      ->check(CLI::PositiveNumber);
+  sweep_cmd->add_option("--set", sweep_args.overrides, "override a case key of every point: section.key=value");
+  sweep_cmd->add_flag("--dry-run", sweep_args.dry_run, "validate the sweep and list its points; run nothing");
+  bool no_report = false;
+  sweep_cmd->add_flag("--no-report", no_report, "skip report.py (fits and sweep.json are written)");
+  std::string calibrate_dir;
+  auto* calibrate_cmd = app.add_subcommand("calibrate", "fit mu(I) to the DEM fields of a result directory");
+  calibrate_cmd->add_option("dir", calibrate_dir, "result directory (with dem/fields.h5)")->required();
   auto* dem_cmd = app.add_subcommand("dem", "run the DEM ensemble of a case");
   add_case_args(dem_cmd, dem_args, true);
   auto* cont_cmd = app.add_subcommand("continuum", "run the mu(I) continuum solver of a case");
@@ -203,7 +264,24 @@ int main(int argc, char** argv) {
                   << k.default_value << "  range " << k.range << "  " << k.description << "\n";
       return 0;
     }
-    if (*report_cmd) return run_report(report_dir);
+    if (*report_cmd) return siloapp::run_report(report_dir);
+    if (*sweep_cmd) {
+      sweep_args.report = !no_report;
+      siloapp::Session session{mpi.rank, mpi.size, mpi.active, &g_stop, &petsc_argc, &petsc_argv_ptr};
+      return siloapp::cmd_sweep(sweep_args, session);
+    }
+    if (*calibrate_cmd) {
+      if (mpi.rank != 0) return 0;
+      const auto r = silo::calibrate_result_dir(calibrate_dir);
+      std::cout << "calibrate: mu_s " << r.fit.mu_s.value << " +- " << r.fit.mu_s.error << ", mu_2 "
+                << r.fit.mu_2.value << " +- " << r.fit.mu_2.error << ", I0 " << r.fit.I0.value << " +- "
+                << r.fit.I0.error << " (" << r.cells_used << " cells, I in [" << r.fit.I_min << ", "
+                << r.fit.I_max << "], chi2/dof " << r.fit.status.chi2 / static_cast<double>(std::max<std::size_t>(r.fit.status.dof, 1))
+                << ")\nwrote " << (std::filesystem::path(calibrate_dir) / "calibration").string()
+                << "/rheology.toml, calibration.json\n";
+      if (!r.fit.status.converged) std::cerr << "warning: the fit did not converge: " << r.fit.status.message << "\n";
+      return 0;
+    }
     if (*dem_cmd) {
       const silo::Case c = load_validated(dem_args, false);
       run_dem(c, out_dir(dem_args, c), dem_args, mpi);
@@ -216,19 +294,23 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*run_cmd) {
-      const silo::Case c = load_validated(run_args, true);
+      silo::Case c = load_validated(run_args, true);
       const auto dir = out_dir(run_args, c);
       const auto dem = run_dem(c, dir, run_args, mpi);
+      nlohmann::json rheology = {{"source", "the case's [rheology]"}, {"mu_s", c.rheology.mu_s},
+                                 {"mu_2", c.rheology.mu_2}, {"I0", c.rheology.I0}};
+      if (calibrated) rheology = apply_calibration(c, dir, mpi);
       nlohmann::json continuum;
       {
         silo::continuum::PetscSession petsc(&petsc_argc, &petsc_argv_ptr);
         continuum = run_continuum(c, dir, mpi.rank);
       }
       if (mpi.rank != 0) return 0;
-      const auto comparison = silo::compare_summaries(dem, continuum);
+      auto comparison = silo::compare_summaries(dem, continuum);
+      comparison["rheology"] = rheology;
       silo::write_file_atomically(dir / "compare" / "summary.json", comparison.dump(2) + "\n");
       std::cout << "compare: wrote " << (dir / "compare" / "summary.json").string() << "\n";
-      const int report = run_report(dir);
+      const int report = siloapp::run_report(dir);
       if (report == 0) std::cout << "report: " << (dir / "report.html").string() << "\n";
       return report == 0 ? 0 : 1;
     }
@@ -246,7 +328,8 @@ int main(int argc, char** argv) {
     std::cerr << "error: " << e.what() << "\n";
     return kInvalidInput;
   } catch (const silo::dem::Interrupted& e) {
-    std::cerr << "interrupted: " << e.what() << "\ncontinue with the same command and --resume\n";
+    std::cerr << "interrupted: " << e.what() << "\ncontinue with the same command"
+              << (*sweep_cmd ? "" : " and --resume") << "\n";
     return kInterrupted;
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";

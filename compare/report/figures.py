@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
 import fieldtools as ft  # noqa: E402
-from plotkit import (COLOURS, I_CMAP, I_LABELS, I_NORM, Figure, i_regimes, errorbar, finite_range, fmt, footnote,  # noqa: E402
+from plotkit import (COLOURS, I_CMAP, I_LABELS, I_NORM, Figure, draw_all, i_regimes, errorbar, finite_range, fmt, footnote,  # noqa: E402
                      missing_text, plt, save)
 from siloflow_io import NotAResultDir, Result, Side, load_result  # noqa: E402
 
@@ -371,17 +371,7 @@ FIGURES = (fig2, fig3, fig4, fig5, fig_diff)
 
 def make_figures(res: Result, out: Path) -> tuple[list[Figure], list[str]]:
     """All figures of one result; returns those written and notes on those not drawn."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    written, skipped = [], []
-    for make in FIGURES:
-        r = make(res, out)
-        (written if isinstance(r, Figure) else skipped).append(r)
-    drawn = {Path(f.path).name for f in written}
-    for name in FILES:  # a figure not drawn this time must not survive from an earlier run
-        if name not in drawn and (out / name).exists():
-            (out / name).unlink()
-    return written, skipped
+    return draw_all(FIGURES, (res,), out, FILES)
 
 
 def main(argv=None) -> int:

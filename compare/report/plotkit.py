@@ -117,3 +117,20 @@ def finite_range(*arrays, lo_q=0.0, hi_q=100.0):
 
 def fmt(v: float, digits: int = 3) -> str:
     return "n/a" if v is None or not math.isfinite(v) else f"{v:.{digits}g}"
+
+
+def draw_all(makers, args, out: Path, files) -> tuple[list["Figure"], list[str]]:
+    """Calls each figure maker with *args and out; returns the figures written and the notes of
+    those not drawn, and removes a file of `files` left from an earlier run that was not drawn
+    this time (so a stale figure never passes for a current one)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written, skipped = [], []
+    for make in makers:
+        r = make(*args, out)
+        (written if isinstance(r, Figure) else skipped).append(r)
+    drawn = {Path(f.path).name for f in written}
+    for name in files:
+        if name not in drawn and (out / name).exists():
+            (out / name).unlink()
+    return written, skipped

@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import numpy as np  # noqa: E402
 
 import fieldtools as ft  # noqa: E402
-from plotkit import Figure, fmt, footnote, missing_text, plt, save  # noqa: E402
+from plotkit import Figure, draw_all, fmt, footnote, missing_text, plt, save  # noqa: E402
 from siloflow_io import SIDE_LABEL, SIDES, NotAResultDir, Sweep, load_sweep, num, value_err  # noqa: E402
 
 S_LABEL = r"$\sigma_{yy}$ [$\rho g d$]"
@@ -490,18 +490,7 @@ FIGURES = (fig6, fig7, fig8, fig9, fig10, fig11)
 
 
 def make_sweep_figures(sw: Sweep, out: Path) -> tuple[list[Figure], list[str]]:
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    data = gather(sw)
-    written, skipped = [], []
-    for make in FIGURES:
-        r = make(sw, data, out)
-        (written if isinstance(r, Figure) else skipped).append(r)
-    drawn = {Path(f.path).name for f in written}
-    for name in FILES:  # a figure not drawn this time must not survive from an earlier run
-        if name not in drawn and (out / name).exists():
-            (out / name).unlink()
-    return written, skipped
+    return draw_all(FIGURES, (sw, gather(sw)), out, FILES)
 
 
 def main(argv=None) -> int:

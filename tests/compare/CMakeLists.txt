@@ -9,3 +9,14 @@ siloflow_add_test(test_compare_block_average SOURCES test_block_average.cpp LABE
                   LIBS silo::compare TIMEOUT 60)
 siloflow_add_test(test_compare_fits SOURCES test_fits.cpp LABELS unit LIBS silo::compare
                   TIMEOUT 60)
+siloflow_add_test(test_compare_sweep_file SOURCES test_sweep_file.cpp LABELS unit LIBS silo::compare
+                  TIMEOUT 60)
+add_dependencies(test_compare_sweep_file siloflow)  # the command-line test runs the program
+siloflow_add_test(test_compare_sweep_fits SOURCES test_sweep_fits.cpp LABELS unit LIBS silo::compare
+                  TIMEOUT 60)
+siloflow_add_test(test_compare_calibration SOURCES test_calibration.cpp LABELS unit
+                  LIBS silo::compare TIMEOUT 60)
+# A tiny sweep through the program: points, fits, restart, report.
+siloflow_add_test(test_compare_sweep_run SOURCES test_sweep_run.cpp LABELS case
+                  LIBS nlohmann_json::nlohmann_json TIMEOUT 120)
+add_dependencies(test_compare_sweep_run siloflow)

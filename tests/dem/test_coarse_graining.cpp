@@ -111,7 +111,7 @@ TEST(StackedGrains, StressIsTheWeightAboveAndTheBaseCarriesIt) {
 
 TEST(StaticColumn, BaseStressProfileIntegratesToTheBaseForce) {
   // The base profile is the base contacts' vertical force per bin width; over the base it sums to
-  // the base force, which with the side walls' friction carries the weight (physics.md 6.7).
+  // the base force exactly (the bookkeeping of physics.md 6.7's balance).
   Case c;
   c.silo.width = 20;
   c.silo.orifice = 0;
@@ -121,21 +121,19 @@ TEST(StaticColumn, BaseStressProfileIntegratesToTheBaseForce) {
   bool settled = false;
   settle(s, c, settled, nullptr, "column");
   CoarseSums sums(coarse_graining_grid(c));
-  double base = 0, side = 0;
+  double base = 0;
   const int samples = 40;
   for (int k = 0; k < samples; ++k) {
     s.advance_and_record(0.05);
     accumulate_snapshot(s, sums);
     base += s.wall_loads().base_fy / samples;
-    side += s.wall_loads().side_fy / samples;
   }
   const auto profile = base_stress_profile(sums);
   double integral = 0;
   for (double v : profile) integral += v * sums.grid.dx;
   EXPECT_NEAR(integral, base, 1e-9 * base);
-  double weight = 0;
-  for (double m : s.particles().mass) weight += m;
-  EXPECT_NEAR((base + side) / weight, 1.0, 5e-3);  // snapshots of a creeping column
+  // The weight balance itself (base + side walls = weight) is asserted on every-step time averages
+  // in test_silo_balances.cpp; 40 snapshots of a creeping column only resolve it to ~5e-3.
 }
 
 }  // namespace

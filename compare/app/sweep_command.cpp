@@ -1,0 +1,299 @@
+// `siloflow sweep SWEEP`: the points of a sweep file, each a normal result directory under
+// SWEEPDIR/points/, then the fits (compare/sweep/sweep_fits.hpp), sweep.json and the report.
+//
+// Spreading: point k (in the sweep's order) belongs to MPI rank k % size; on each rank `jobs`
+// points run at once, each DEM ensemble single-threaded with ranks = 1 (run_ensemble's own
+// spreading over ranks is for single cases). The continuum is not thread-safe (PETSc), so one
+// thread, the main one, solves the continuum points one after another and then joins the DEM
+// workers: at most `jobs` threads are busy. Under mpirun each rank's PETSc works on
+// MPI_COMM_SELF, so the ranks solve different points independently.
+//
+// Restart: a point is done when its dem/summary.json exists (and continuum/summary.json when the
+// continuum is on); done sides are not rerun, and DEM runs finished or checkpointed inside an
+// interrupted point are resumed (run_ensemble with resume). A point directory whose case.toml
+// differs from the point's case is refused (CaseError): its results belong to another sweep.
+#include "compare/app/commands.hpp"
+
+#include <mpi.h>
+#include <petscsys.h>
+
+#include <atomic>
+#include <chrono>
+#include <exception>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "compare/case/case_file.hpp"
+#include "compare/io/atomic_file.hpp"
+#include "compare/io/progress.hpp"
+#include "compare/side_by_side.hpp"
+#include "compare/sweep/sweep_file.hpp"
+#include "compare/sweep/sweep_fits.hpp"
+#include "continuum/continuum_run.hpp"
+#include "dem/dem_run.hpp"
+
+namespace siloapp {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+nlohmann::json read_json(const fs::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+bool dem_done(const fs::path& dir) { return fs::exists(dir / "dem" / "summary.json"); }
+bool continuum_done(const fs::path& dir) { return fs::exists(dir / "continuum" / "summary.json"); }
+
+bool point_done(const fs::path& dir, bool continuum) {
+  return dem_done(dir) && (!continuum || continuum_done(dir));
+}
+
+nlohmann::json rheology_note(const silo::Case& c, const std::string& source) {
+  return {{"source", source}, {"mu_s", c.rheology.mu_s}, {"mu_2", c.rheology.mu_2}, {"I0", c.rheology.I0}};
+}
+
+// The point's compare/summary.json from its two summaries.
+void compare_point(const fs::path& dir, const silo::Case& c) {
+  auto cmp = silo::compare_summaries(read_json(dir / "dem" / "summary.json"),
+                                     read_json(dir / "continuum" / "summary.json"));
+  cmp["rheology"] = rheology_note(c, "the case's [rheology]");
+  silo::write_file_atomically(dir / "compare" / "summary.json", cmp.dump(2) + "\n");
+}
+
+nlohmann::json listing(const silo::SweepSpec& spec, const fs::path& sweep_dir) {
+  nlohmann::json j;
+  j["sweep_file"] = fs::absolute(spec.file).lexically_normal().string();
+  j["base_case"] = fs::absolute(spec.base).lexically_normal().string();
+  j["set"] = spec.set;
+  j["continuum"] = spec.continuum;
+  j["orifice"] = spec.orifice;
+  j["fill_height"] = spec.fill_height;
+  j["fits"] = "compare/fits.json";
+  j["points"] = nlohmann::json::array();
+  for (const auto& p : spec.points)
+    j["points"].push_back({{"orifice", p.orifice}, {"fill_height", p.fill_height}, {"dir", p.dir},
+                           {"done", point_done(sweep_dir / p.dir, spec.continuum)}});
+  return j;
+}
+
+class Log {
+ public:
+  void line(const std::string& text) {
+    std::lock_guard lock(mutex_);
+    std::cout << text << std::endl;
+  }
+
+ private:
+  std::mutex mutex_;
+};
+
+std::string label(const silo::SweepPoint& p) {
+  std::ostringstream s;
+  s << "point H = " << p.fill_height << ", D = " << p.orifice;
+  return s.str();
+}
+
+std::string value(const nlohmann::json& j, const char* key) {
+  if (!j.contains(key) || !j[key].is_number()) return "n/a";
+  std::ostringstream s;
+  s << j[key].get<double>();
+  return s.str();
+}
+
+void run_point_dem(const silo::SweepPoint& p, const fs::path& dir, const SweepArgs& a, const Session& s,
+                   silo::Progress* progress, Log& log) {
+  log.line(label(p) + ": DEM started (" + std::to_string(p.c.dem.runs) + " run(s))");
+  const auto t0 = std::chrono::steady_clock::now();
+  silo::dem::EnsembleControl control{dir, true, p.c.dem.checkpoint_interval, s.stop, 0, 1};
+  const auto e = silo::dem::run_ensemble(p.c, 1, a.jobs == 1 ? progress : nullptr, control);
+  const auto summary = silo::dem::summary_json(p.c, e);
+  silo::dem::write_outputs(dir, p.c, e, summary);
+  silo::dem::remove_restart_files(dir);
+  const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  log.line(label(p) + ": DEM done in " + silo::format_duration(sec) + ", m_f " +
+           value(summary, "mass_flow_rate") + " +- " + value(summary, "mass_flow_rate_stderr") +
+           ", y_t0 " + value(summary, "y_t_axis"));
+}
+
+void run_point_continuum(const silo::SweepPoint& p, const fs::path& dir, Log& log) {
+  log.line(label(p) + ": continuum started");
+  std::ostringstream progress;  // the solver's progress lines would interleave with the DEM's
+  const auto result = silo::continuum::run(p.c, progress);
+  silo::continuum::write_outputs(result, p.c, dir);
+  log.line(label(p) + ": continuum done, m_f " + value(result.summary, "mass_flow_rate") +
+           (result.summary.value("converged", false) ? " (steady)" : " (NOT steady)"));
+}
+
+// Runs this rank's points. Throws the first failure (Interrupted after checkpointing).
+void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const SweepArgs& a,
+                const Session& s) {
+  std::vector<std::size_t> dem_todo, cont_todo;
+  for (std::size_t k = 0; k < spec.points.size(); ++k) {
+    if (static_cast<int>(k % static_cast<std::size_t>(s.size)) != s.rank) continue;
+    const fs::path dir = sweep_dir / spec.points[k].dir;
+    if (!dem_done(dir)) dem_todo.push_back(k);
+    if (spec.continuum && !continuum_done(dir)) cont_todo.push_back(k);
+    if (!dem_done(dir) || (spec.continuum && !continuum_done(dir)))
+      if (!fs::exists(dir / "case.toml"))
+        silo::write_file_atomically(dir / "case.toml", silo::case_to_toml(spec.points[k].c));
+  }
+  Log log;
+  if (dem_todo.empty() && cont_todo.empty()) return;
+  log.line("sweep: rank " + std::to_string(s.rank) + " runs " + std::to_string(dem_todo.size()) +
+           " DEM and " + std::to_string(cont_todo.size()) + " continuum point(s) on " +
+           std::to_string(a.jobs) + " thread(s)");
+  silo::Progress progress(std::cerr);
+  std::atomic<std::size_t> next{0};
+  std::mutex failure_mutex;
+  std::exception_ptr failure;
+  auto fail = [&](std::exception_ptr e) {
+    std::lock_guard lock(failure_mutex);
+    if (!failure) failure = e;
+  };
+  auto failed = [&] {
+    std::lock_guard lock(failure_mutex);
+    return failure != nullptr;
+  };
+  auto dem_worker = [&] {
+    for (std::size_t i = next++; i < dem_todo.size(); i = next++) {
+      if (failed() || (s.stop && s.stop->load())) return;
+      const auto& p = spec.points[dem_todo[i]];
+      try {
+        run_point_dem(p, sweep_dir / p.dir, a, s, &progress, log);
+      } catch (...) {
+        fail(std::current_exception());
+        return;
+      }
+    }
+  };
+  // With continuum work the main thread solves it first and then joins the DEM workers, so
+  // jobs - 1 helper threads are started; without, jobs - 1 as well (the main thread is a worker).
+  std::vector<std::thread> pool;
+  const std::size_t jobs = static_cast<std::size_t>(a.jobs);
+  const std::size_t helpers = cont_todo.empty() ? std::min(jobs, std::max<std::size_t>(dem_todo.size(), 1)) - 1
+                                                : std::min(jobs - 1, dem_todo.size());
+  for (std::size_t t = 0; t < helpers; ++t) pool.emplace_back(dem_worker);
+  if (!cont_todo.empty()) {
+    try {
+      // Under mpirun each rank solves its own points: PETSc on MPI_COMM_SELF (set before
+      // PetscInitialize, which the session calls).
+      if (s.mpi && s.size > 1) PETSC_COMM_WORLD = MPI_COMM_SELF;
+      silo::continuum::PetscSession petsc(s.petsc_argc, s.petsc_argv);
+      for (std::size_t k : cont_todo) {
+        if (failed() || (s.stop && s.stop->load())) break;
+        const auto& p = spec.points[k];
+        run_point_continuum(p, sweep_dir / p.dir, log);
+      }
+    } catch (...) {
+      fail(std::current_exception());
+    }
+  }
+  dem_worker();
+  for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+  if (s.stop && s.stop->load())
+    throw silo::dem::Interrupted("sweep stopped; the finished points are kept and the DEM runs "
+                                 "in progress were checkpointed");
+}
+
+}  // namespace
+
+int cmd_sweep(const SweepArgs& a, const Session& s) {
+  const silo::SweepSpec spec = silo::load_sweep(a.file, a.overrides);
+  for (const auto& p : spec.points) {
+    silo::dem::validate(p.c);
+    if (spec.continuum) silo::continuum::validate(p.c);
+  }
+  const fs::path sweep_dir = a.out.empty() ? fs::path("out") / spec.name : fs::path(a.out);
+  for (const auto& p : spec.points) {
+    const fs::path existing = sweep_dir / p.dir / "case.toml";
+    if (fs::exists(existing) && read_text(existing) != silo::case_to_toml(p.c))
+      throw silo::CaseError(spec.file.string(), "sweep",
+                            (sweep_dir / p.dir).string() + " holds results of a different case (its "
+                            "case.toml differs from this point's); remove it or choose another --out");
+  }
+  if (a.dry_run) {
+    if (s.rank != 0) return 0;
+    std::size_t done = 0;
+    for (std::size_t k = 0; k < spec.points.size(); ++k) {
+      const auto& p = spec.points[k];
+      const bool d = point_done(sweep_dir / p.dir, spec.continuum);
+      done += d ? 1 : 0;
+      std::cout << (sweep_dir / p.dir).string() << "  H = " << p.fill_height << ", D = " << p.orifice
+                << ", " << p.c.dem.runs << " run(s)" << (s.size > 1 ? ", rank " + std::to_string(k % static_cast<std::size_t>(s.size)) : "")
+                << (d ? "  done" : "  to run") << "\n";
+    }
+    std::cout << "sweep '" << spec.file.string() << "' is valid: " << spec.points.size() << " point(s), "
+              << done << " done; continuum " << (spec.continuum ? "on" : "off") << "\n";
+    return 0;
+  }
+  if (s.rank == 0) silo::write_file_atomically(sweep_dir / "sweep.json", listing(spec, sweep_dir).dump(2) + "\n");
+
+  // Every rank reaches the reduction, also after a failure, so no rank waits forever.
+  std::exception_ptr failure;
+  try {
+    run_points(spec, sweep_dir, a, s);
+  } catch (...) {
+    failure = std::current_exception();
+  }
+  if (s.mpi && s.size > 1) {
+    int ok = failure ? 0 : 1, all_ok = 0;
+    MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    if (failure) std::rethrow_exception(failure);
+    if (!all_ok) {
+      if (s.rank == 0) std::cerr << "error: another MPI rank failed; its points are not done\n";
+      return 1;
+    }
+  } else if (failure) {
+    std::rethrow_exception(failure);
+  }
+  if (s.rank != 0) return 0;
+
+  std::vector<silo::SweepPointResult> results;
+  for (const auto& p : spec.points) {
+    const fs::path dir = sweep_dir / p.dir;
+    if (spec.continuum && dem_done(dir) && continuum_done(dir) && !fs::exists(dir / "compare" / "summary.json"))
+      compare_point(dir, p.c);
+    results.push_back(silo::load_sweep_point(dir, p.orifice, p.fill_height, p.c.silo.width,
+                                             p.c.contact.wall_friction, p.c.coarse_graining.critical_gradient));
+  }
+  const auto fits = silo::sweep_fits(results);
+  auto comparison = silo::sweep_comparison(fits);
+  if (!spec.points.empty()) comparison["rheology"] = rheology_note(spec.points.front().c, "the case's [rheology]");
+  silo::write_file_atomically(sweep_dir / "compare" / "fits.json", fits.dump(2) + "\n");
+  silo::write_file_atomically(sweep_dir / "compare" / "summary.json", comparison.dump(2) + "\n");
+  silo::write_file_atomically(sweep_dir / "sweep.json", listing(spec, sweep_dir).dump(2) + "\n");
+  std::cout << "sweep: " << spec.points.size() << " point(s) done; wrote "
+            << (sweep_dir / "compare" / "fits.json").string() << ", summary.json, "
+            << (sweep_dir / "sweep.json").string() << "\n";
+  for (const char* side : {"dem", "continuum"}) {
+    if (!fits.contains("beverloo") || !fits["beverloo"].contains(side)) continue;
+    for (const auto& e : fits["beverloo"][side])
+      std::cout << "  " << side << " Beverloo H = " << e["fill_height"] << ": C' "
+                << e["C_prime"]["value"] << " +- " << e["C_prime"]["stderr"] << ", k " << e["k"]["value"]
+                << " +- " << e["k"]["stderr"] << (e.contains("reason") ? " (" + e["reason"].get<std::string>() + ")" : "")
+                << "\n";
+    for (const auto& e : fits["janssen"][side])
+      std::cout << "  " << side << " Janssen D = " << e["orifice"] << ": K_base " << e["base"]["K"]["value"]
+                << " +- " << e["base"]["K"]["stderr"] << ", K_transition " << e["transition"]["K"]["value"]
+                << " +- " << e["transition"]["K"]["stderr"] << "\n";
+  }
+  if (!a.report) return 0;
+  const int report = run_report(sweep_dir);
+  if (report == 0) std::cout << "report: " << (sweep_dir / "report.html").string() << "\n";
+  return report == 0 ? 0 : 1;
+}
+
+}  // namespace siloapp

@@ -1,0 +1,133 @@
+// mu(I) calibration from coarse-grained DEM fields; the selection and weighting rules are in the
+// header.
+#include "compare/calibration/calibration.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "compare/case/case_file.hpp"
+#include "compare/fields/derived_fields.hpp"
+#include "compare/fields/field_io.hpp"
+#include "compare/io/atomic_file.hpp"
+
+namespace silo {
+
+namespace {
+
+nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+double at(const std::vector<double>& v, std::size_t k) {
+  return k < v.size() ? v[k] : std::numeric_limits<double>::quiet_NaN();
+}
+
+// Linear propagation of independent errors of sigma_xx, sigma_xy, sigma_yy into
+// mu = tau / P, tau = sqrt(a^2 + sigma_xy^2), a = (sigma_xx - sigma_yy) / 2, P = (sigma_xx + sigma_yy) / 2:
+//   d mu / d sigma_xx = (a / tau - mu) / (2 P),  d mu / d sigma_yy = (-a / tau - mu) / (2 P),
+//   d mu / d sigma_xy = sigma_xy / (tau P).
+double mu_stderr(double sxx, double sxy, double syy, double exx, double exy, double eyy) {
+  const double a = 0.5 * (sxx - syy), P = 0.5 * (sxx + syy);
+  const double tau = std::hypot(a, sxy), mu = tau / P;
+  if (!(tau > 0)) return std::numeric_limits<double>::quiet_NaN();
+  const double gxx = (a / tau - mu) / (2 * P), gyy = (-a / tau - mu) / (2 * P), gxy = sxy / (tau * P);
+  return std::sqrt(gxx * gxx * exx * exx + gyy * gyy * eyy * eyy + gxy * gxy * exy * exy);
+}
+
+}  // namespace
+
+CalibrationResult calibrate_mu_of_I(const FieldSet& fields, const std::string& source,
+                                    const CalibrationOptions& o) {
+  for (const char* name : {"vx", "vy", "sigma_xx", "sigma_xy", "sigma_yy"})
+    if (!fields.has(name))
+      throw std::runtime_error(source + ": field '" + std::string(name) + "' is missing (needed for mu(I))");
+  FieldSet fs = fields;
+  add_derived_fields(fs);  // pressure, shear_rate, inertial_number, mu_effective by one definition
+  const FieldGrid& g = fs.grid;
+  const auto& I = fs.at("inertial_number").value;
+  const auto& mu = fs.at("mu_effective").value;
+  const auto& P = fs.at("pressure").value;
+  const Field* packing = fs.has("phi") ? &fs.at("phi") : fs.has("density") ? &fs.at("density") : nullptr;
+  if (!packing) throw std::runtime_error(source + ": neither 'phi' nor 'density' is present");
+  const Field &sxx = fs.at("sigma_xx"), &sxy = fs.at("sigma_xy"), &syy = fs.at("sigma_yy");
+  const double x_lo = g.x0, x_hi = g.x0 + static_cast<double>(g.nx) * g.dx, y_lo = g.y0;
+
+  CalibrationResult r;
+  r.options = o;
+  r.source = source;
+  r.cells_total = g.size();
+  bool weighted = true;
+  for (std::size_t j = 0; j < g.ny; ++j)
+    for (std::size_t i = 0; i < g.nx; ++i) {
+      const std::size_t k = g.index(i, j);
+      const double x = g.x_centre(i), y = g.y_centre(j);
+      if (x - x_lo < o.wall_margin || x_hi - x < o.wall_margin || y - y_lo < o.wall_margin) continue;
+      if (!(packing->value[k] > o.min_phi) || !(P[k] > o.min_pressure)) continue;
+      if (!(std::isfinite(I[k]) && I[k] >= o.min_I && I[k] <= o.max_I)) continue;
+      if (!(std::isfinite(mu[k]) && mu[k] > 0)) continue;
+      r.I.push_back(I[k]);
+      r.mu.push_back(mu[k]);
+      const double e = mu_stderr(sxx.value[k], sxy.value[k], syy.value[k], at(sxx.stderr_value, k),
+                                 at(sxy.stderr_value, k), at(syy.stderr_value, k));
+      r.mu_stderr.push_back(e);
+      weighted = weighted && std::isfinite(e) && e > 0;
+    }
+  r.cells_used = r.I.size();
+  if (!weighted) r.mu_stderr.clear();
+  if (r.cells_used < 4)
+    throw std::runtime_error(source + ": only " + std::to_string(r.cells_used) +
+                             " cells pass the calibration selection (phi > " + std::to_string(o.min_phi) +
+                             ", P > " + std::to_string(o.min_pressure) + ", I in [" + std::to_string(o.min_I) +
+                             ", " + std::to_string(o.max_I) + "]); mu(I) needs at least 4");
+  r.fit = fit_mu_of_I(r.I, r.mu, r.mu_stderr);
+  return r;
+}
+
+nlohmann::json calibration_json(const CalibrationResult& r) {
+  const auto pe = [](const FitParameter& p) { return nlohmann::json{{"value", num(p.value)}, {"stderr", num(p.error)}}; };
+  const FitStatus& s = r.fit.status;
+  nlohmann::json j;
+  j["model"] = "mu(I) = mu_s + (mu_2 - mu_s) I / (I0 + I)";
+  j["source"] = r.source;
+  j["mu_s"] = pe(r.fit.mu_s);
+  j["mu_2"] = pe(r.fit.mu_2);
+  j["I0"] = pe(r.fit.I0);
+  j["I_range"] = {num(r.fit.I_min), num(r.fit.I_max)};
+  j["cells_used"] = r.cells_used;
+  j["cells_total"] = r.cells_total;
+  j["chi2"] = num(s.chi2);
+  j["dof"] = s.dof;
+  j["chi2_per_dof"] = num(s.dof ? s.chi2 / static_cast<double>(s.dof) : std::nan(""));
+  j["weighted"] = s.weighted;
+  j["converged"] = s.converged;
+  if (!s.converged) j["message"] = s.message;
+  j["selection"] = {
+      {"min_phi", r.options.min_phi}, {"min_pressure", r.options.min_pressure},
+      {"min_I", r.options.min_I}, {"max_I", r.options.max_I}, {"wall_margin", r.options.wall_margin},
+      {"rule", "cells with phi (else density) > min_phi, P > min_pressure [rho g d], I finite in "
+               "[min_I, max_I], mu finite > 0, centre at least wall_margin [d] from the side walls "
+               "and the base; mu = |dev sigma| / P and I from compare/fields/derived_fields.hpp"},
+      {"weights", s.weighted ? "1 / stderr(mu)^2, stderr propagated from the sigma_* stderr fields"
+                             : "none (some cell had no stderr): covariance scaled by chi2/dof"}};
+  return j;
+}
+
+CalibrationResult calibrate_result_dir(const std::filesystem::path& dir, const CalibrationOptions& o) {
+  const auto h5 = dir / "dem" / "fields.h5";
+  if (!std::filesystem::exists(h5))
+    throw CaseError(h5.string(), "(file)", "does not exist: not a DEM result directory (run "
+                    "`siloflow dem CASE --out " + dir.string() + "` first)");
+  const FieldSet fs = read_fields_h5(h5);
+  CalibrationResult r = calibrate_mu_of_I(fs, h5.string(), o);
+  std::string toml = "# mu(I) calibrated from " + h5.string() + " by `siloflow calibrate`\n";
+  toml += "# " + std::to_string(r.cells_used) + " of " + std::to_string(r.cells_total) +
+          " cells: phi > " + nlohmann::json(o.min_phi).dump() + ", P > " + nlohmann::json(o.min_pressure).dump() +
+          " rho g d, I in [" + nlohmann::json(o.min_I).dump() + ", " + nlohmann::json(o.max_I).dump() +
+          "], at least " + nlohmann::json(o.wall_margin).dump() + " d from the side walls and the base\n";
+  toml += "# paste this block into a case file (or run `siloflow run CASE --calibrated`)\n";
+  toml += rheology_toml(r.fit);
+  write_file_atomically(dir / "calibration" / "rheology.toml", toml);
+  write_file_atomically(dir / "calibration" / "calibration.json", calibration_json(r).dump(2) + "\n");
+  return r;
+}
+
+}  // namespace silo

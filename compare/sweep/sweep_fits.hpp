@@ -1,0 +1,53 @@
+// The fits of a sweep (physics.md section 4) from the points' result directories, in the format
+// of docs/outputs.md section 6.1 (SWEEPDIR/compare/fits.json), and the sweep's side-by-side
+// comparison of the fitted C', k and K (SWEEPDIR/compare/summary.json, section 4.3).
+//
+// Every fit needs at least kMinFitPoints points with finite values; one that cannot be made
+// (too few points, a fit that throws or does not converge) is recorded with a "reason" and null
+// parameters, never fatal.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace silo {
+
+inline constexpr std::size_t kMinFitPoints = 3;
+
+// One side (DEM or continuum) of one point, as read from its result directory.
+struct SweepSide {
+  bool present = false;          // <side>/summary.json was read
+  nlohmann::json summary;        // <side>/summary.json
+  // y_t(x) and v_y at y_t(x) and at the outlet over the central domain: the DEM's
+  // /profiles/transition table, or for the continuum computed from its fields.h5 by the same
+  // rules (compare/fields/silo_analysis.hpp); empty if neither is available.
+  std::vector<double> x, y_t, v_y_at_y_t, v_y_outlet;
+};
+
+struct SweepPointResult {
+  double orifice = 0, fill_height = 0;  // D, H [d]
+  double width = 0, wall_friction = 0;  // W [d] and mu_w of the point's case
+  std::string dir;                      // relative to the sweep directory
+  SweepSide dem, continuum;
+};
+
+// Reads DIR/dem and DIR/continuum (summary.json, fields.h5 profiles); a missing side is
+// left not present. `critical_gradient` is the case's transition criterion.
+SweepPointResult load_sweep_point(const std::filesystem::path& point_dir, double orifice,
+                                  double fill_height, double width, double wall_friction,
+                                  double critical_gradient);
+
+// fits.json: {"beverloo": {dem: [...], continuum: [...]}, "janssen": {...}, "velocity_scaling":
+// {...}, "definitions": {...}}; a side with no present point is left out.
+nlohmann::json sweep_fits(const std::vector<SweepPointResult>& points);
+
+// compare/summary.json of a sweep from its fits: C_prime and k at the fill height with the most
+// orifices fitted on both sides (ties: nearest H = 250), K_base and K_transition at the orifice
+// with the most fill heights (ties: nearest D = 14), each as compare_quantity; and the same per
+// fill height / orifice under C_prime_by_fill_height, ..., K_transition_by_orifice.
+nlohmann::json sweep_comparison(const nlohmann::json& fits);
+
+}  // namespace silo

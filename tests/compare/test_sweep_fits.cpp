@@ -1,0 +1,147 @@
+// Sweep fits (compare/sweep/sweep_fits.hpp) on synthetic points with known Beverloo, Janssen and
+// velocity-scaling laws and Gaussian noise of known size: the fits recover C', k and K within
+// their reported errors (3 standard errors), fits without enough points carry a reason, the
+// sqrt(g D) collapse of v^o = sqrt(g D) f(x) is perfect, and the comparison has the
+// compare_summaries structure.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "compare/fits/fits.hpp"
+#include "compare/sweep/sweep_fits.hpp"
+
+namespace silo {
+namespace {
+
+constexpr double kC = 1.46, kK = 0.6, kPhi0 = 0.84, kPhiBulk = 0.82, kW = 40, kMuW = 0.4;
+constexpr double kKBase = 0.57, kKTrans = 0.62, kYt = 23;
+
+// The DEM side of point (D, H); the continuum side is the same law with C' 5 % higher and no errors.
+SweepSide side(double D, double H, bool dem, std::mt19937& rng) {
+  std::normal_distribution<double> noise(0, 1);
+  SweepSide s;
+  s.present = true;
+  const double c = dem ? kC : 1.05 * kC;
+  const double m = beverloo_rate(D, c, kK, kPhi0);
+  const double base = janssen_stress(H, kKBase, kPhiBulk, kW, kMuW);
+  const double trans = janssen_stress(H - kYt, kKTrans, kPhiBulk, kW, kMuW);
+  const double em = 0.01 * m, eb = 0.005 * base, et = 0.005 * trans;
+  s.summary = {{"mass_flow_rate", m + (dem ? em * noise(rng) : 0)}, {"y_t_axis", kYt},
+               {"sigma_yy_base_mean", base + (dem ? eb * noise(rng) : 0)},
+               {"sigma_yy_at_y_t_axis", trans + (dem ? et * noise(rng) : 0)}};
+  if (dem) {
+    s.summary["mass_flow_rate_stderr"] = em;
+    s.summary["sigma_yy_base_mean_stderr"] = eb;
+    s.summary["sigma_yy_at_y_t_axis_stderr"] = et;
+    s.summary["phi0"] = kPhi0;
+    s.summary["phi_bulk"] = kPhiBulk;
+  } else {
+    s.summary["bulk_density"] = kPhi0;
+  }
+  // v^o = sqrt(g D) (1 + 0.01 x), v^t = 0.3 + 0.001 x (scales with neither), on |x| < D/2; linear
+  // in x, so the interpolation between the curves' different samples is exact.
+  for (double x = -0.5 * D + 0.5; x < 0.5 * D; x += 1.0) {
+    s.x.push_back(x);
+    s.y_t.push_back(kYt);
+    s.v_y_outlet.push_back(-std::sqrt(D) * (1 + 0.01 * x));
+    s.v_y_at_y_t.push_back(-(0.3 + 0.001 * x));
+  }
+  return s;
+}
+
+std::vector<SweepPointResult> synthetic_points() {
+  std::mt19937 rng(42);
+  std::vector<SweepPointResult> pts;
+  auto add = [&](double D, double H) {
+    SweepPointResult p;
+    p.orifice = D;
+    p.fill_height = H;
+    p.width = kW;
+    p.wall_friction = kMuW;
+    p.dem = side(D, H, true, rng);
+    p.continuum = side(D, H, false, rng);
+    pts.push_back(p);
+  };
+  for (double D : {9.0, 10.0, 11.0, 12.0, 13.0, 14.0}) add(D, 250);
+  for (double H : {50.0, 100.0, 150.0, 200.0, 300.0, 350.0}) add(14, H);
+  return pts;
+}
+
+double value(const nlohmann::json& j) { return j.at("value").get<double>(); }
+double err(const nlohmann::json& j) { return j.at("stderr").get<double>(); }
+
+const nlohmann::json& entry(const nlohmann::json& list, const char* key, double v) {
+  for (const auto& e : list)
+    if (e.at(key).get<double>() == v) return e;
+  throw std::runtime_error("no entry");
+}
+
+TEST(SweepFits, BeverlooRecoversCPrimeAndKWithinErrors) {
+  const auto fits = sweep_fits(synthetic_points());
+  const auto& e = entry(fits["beverloo"]["dem"], "fill_height", 250);
+  EXPECT_EQ(e["n_points"], 6);
+  EXPECT_TRUE(e["weighted"].get<bool>());
+  EXPECT_DOUBLE_EQ(e["phi0"].get<double>(), kPhi0);
+  EXPECT_NEAR(value(e["C_prime"]), kC, 3 * err(e["C_prime"]));
+  EXPECT_NEAR(value(e["k"]), kK, 3 * err(e["k"]));
+  EXPECT_LT(err(e["C_prime"]), 0.1);
+  // The noise-free continuum: C' 5 % higher, exactly.
+  const auto& c = entry(fits["beverloo"]["continuum"], "fill_height", 250);
+  EXPECT_NEAR(value(c["C_prime"]), 1.05 * kC, 1e-6);
+  EXPECT_NEAR(value(c["k"]), kK, 1e-5);
+  EXPECT_DOUBLE_EQ(c["phi0"].get<double>(), kPhi0);  // the continuum's bulk density
+}
+
+TEST(SweepFits, FitsWithTooFewPointsCarryAReason) {
+  const auto fits = sweep_fits(synthetic_points());
+  const auto& e = entry(fits["beverloo"]["dem"], "fill_height", 50);  // one orifice only
+  EXPECT_TRUE(e["C_prime"]["value"].is_null());
+  EXPECT_NE(e["reason"].get<std::string>().find("at least 3"), std::string::npos);
+  const auto& j = entry(fits["janssen"]["dem"], "orifice", 9);  // one fill height only
+  EXPECT_TRUE(j["base"]["K"]["value"].is_null());
+  EXPECT_TRUE(j["base"].contains("reason"));
+}
+
+TEST(SweepFits, JanssenRecoversKAtTheBaseAndAtTheTransitionPoint) {
+  const auto fits = sweep_fits(synthetic_points());
+  const auto& e = entry(fits["janssen"]["dem"], "orifice", 14);
+  EXPECT_EQ(e["base"]["n_points"], 7);
+  EXPECT_DOUBLE_EQ(e["gamma"].get<double>(), kPhiBulk);
+  EXPECT_DOUBLE_EQ(e["W"].get<double>(), kW);
+  EXPECT_DOUBLE_EQ(e["mu_w"].get<double>(), kMuW);
+  EXPECT_DOUBLE_EQ(e["y_t0"].get<double>(), kYt);
+  EXPECT_NEAR(value(e["base"]["K"]), kKBase, 3 * err(e["base"]["K"]));
+  EXPECT_NEAR(value(e["transition"]["K"]), kKTrans, 3 * err(e["transition"]["K"]));
+  EXPECT_LT(err(e["base"]["K"]), 0.05);
+}
+
+TEST(SweepFits, VelocityScalingCollapse) {
+  const auto fits = sweep_fits(synthetic_points());
+  const auto& v = fits["velocity_scaling"]["dem"];
+  EXPECT_DOUBLE_EQ(v["fill_height"].get<double>(), 250);
+  EXPECT_EQ(v["orifices"].size(), 6u);
+  EXPECT_LT(v["v_o"]["sqrt_gD"]["mean_relative_spread"].get<double>(), 1e-12);
+  EXPECT_GT(v["v_o"]["unscaled"]["mean_relative_spread"].get<double>(), 0.05);
+  EXPECT_GT(v["v_t"]["sqrt_gD"]["mean_relative_spread"].get<double>(), 0.05);
+  EXPECT_LT(v["v_t"]["unscaled"]["mean_relative_spread"].get<double>(), 1e-12);
+  EXPECT_TRUE(v["delta_v"]["sqrt_gy_t"]["mean_relative_spread"].is_number());
+}
+
+TEST(SweepFits, ComparisonHasTheSideBySideStructure) {
+  const auto cmp = sweep_comparison(sweep_fits(synthetic_points()));
+  for (const char* q : {"C_prime", "k", "K_base", "K_transition"}) {
+    ASSERT_TRUE(cmp.contains(q)) << q;
+    for (const char* k : {"dem", "continuum", "ratio", "agree", "difference", "combined_stderr"})
+      EXPECT_TRUE(cmp[q].contains(k)) << q << "." << k;
+    EXPECT_TRUE(cmp[q]["dem"]["value"].is_number()) << q;
+    EXPECT_TRUE(cmp[q]["continuum"]["value"].is_number()) << q;
+  }
+  EXPECT_DOUBLE_EQ(cmp["C_prime"]["fill_height"].get<double>(), 250);
+  EXPECT_DOUBLE_EQ(cmp["K_base"]["orifice"].get<double>(), 14);
+  EXPECT_NEAR(cmp["C_prime"]["ratio"].get<double>(), 1.05, 0.05);
+  EXPECT_TRUE(cmp["C_prime_by_fill_height"].contains("H=250.0"));
+}
+
+}  // namespace
+}  // namespace silo
