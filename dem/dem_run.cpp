@@ -313,6 +313,13 @@ EnsembleFields ensemble_fields(const Case& c, const std::vector<RunResult>& runs
       out.base_stress_stderr[k] = mean_across_runs(v).std_error;
     }
   }
+  // There is no base over the orifice: its bins are undefined, not zero.
+  for (std::size_t k = 0; k < out.base_stress.size(); ++k) {
+    if (std::fabs(total.grid.x_centre(k)) < c.silo.orifice / 2) {
+      out.base_stress[k] = std::numeric_limits<double>::quiet_NaN();
+      out.base_stress_stderr[k] = std::numeric_limits<double>::quiet_NaN();
+    }
+  }
   out.y_t_axis = estimate(out.analysis.y_t_axis, y_t);
   out.sigma_yy_base_mean = estimate(out.analysis.sigma_yy_base_mean, sigma_base);
   out.sigma_yy_at_y_t_axis = estimate(out.analysis.sigma_yy_at_y_t_axis, sigma_t);
