@@ -222,10 +222,10 @@ int main(int argc, char** argv) {
   add_case_args(dem_cmd, dem_args, true);
   auto* cont_cmd = app.add_subcommand("continuum", "run the mu(I) continuum solver of a case");
   add_case_args(cont_cmd, cont_args, true);
-  for (auto* cmd : {run_cmd, cont_cmd})
-    cmd->add_option("--petsc", petsc_args, "PETSc options after --petsc, e.g. --petsc -ksp_type cg")
-        ->allow_extra_args()
-        ->expected(0, -1);
+  // Arguments the command does not know are PETSc options (e.g. -visc_ksp_type gmres), passed on
+  // to the PETSc options database; put them after `--` to keep them apart.
+  for (auto* cmd : {run_cmd, cont_cmd}) cmd->allow_extras();
+  app.allow_extras();  // extras after `--` are collected by the top-level app
   auto* check_cmd = app.add_subcommand("check", "validate a case and print derived quantities");
   add_case_args(check_cmd, check_args, false);
   auto* keys_cmd = app.add_subcommand("keys", "list every case key with unit, default and range");
@@ -247,13 +247,30 @@ int main(int argc, char** argv) {
     return kInvalidInput;
   }
 
+  const bool takes_petsc = *run_cmd || *cont_cmd;
+  if (!takes_petsc && !app.remaining().empty()) {
+    std::cerr << "error: unexpected arguments: " << app.remaining().front() << "\n";
+    return kInvalidInput;
+  }
+  for (auto* cmd : {run_cmd, cont_cmd})
+    if (*cmd)
+      for (const auto& a : cmd->remaining()) petsc_args.push_back(a);
+  for (const auto& a : app.remaining()) petsc_args.push_back(a);
+  for (const auto& a : petsc_args) {
+    if (a.empty() || a[0] != '-') continue;
+    if (a.rfind("--", 0) == 0 && a != "--") {
+      std::cerr << "error: unknown option '" << a << "' (PETSc options start with a single dash)\n";
+      return kInvalidInput;
+    }
+  }
   MpiSession mpi;
   std::signal(SIGINT, request_stop);
   std::signal(SIGTERM, request_stop);
-  // PETSc reads its options from an argv of its own: the program name and the --petsc options.
+  // PETSc reads its options from an argv of its own: the program name and the extra arguments.
   std::vector<char*> petsc_argv{argv[0]};
   for (auto& s : petsc_args) petsc_argv.push_back(s.data());
   int petsc_argc = static_cast<int>(petsc_argv.size());
+  petsc_argv.push_back(nullptr);  // argv[argc] == NULL, as MPI_Init expects
   char** petsc_argv_ptr = petsc_argv.data();
 
   try {

@@ -23,7 +23,7 @@ class ArchiveWriter {
   void put(const std::vector<T>& v) {
     static_assert(std::is_trivially_copyable_v<T>);
     put<std::uint64_t>(v.size());
-    bytes_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+    if (!v.empty()) bytes_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
   }
   void put(const std::string& s) {
     put<std::uint64_t>(s.size());
@@ -63,6 +63,7 @@ class ArchiveReader {
 
  private:
   void take(void* out, std::size_t n) {
+    if (n == 0) return;  // an empty vector's data() may be null
     if (n > bytes_.size() - pos_) fail();
     std::memcpy(out, bytes_.data() + pos_, n);
     pos_ += n;
