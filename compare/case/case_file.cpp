@@ -361,12 +361,16 @@ Case parse_case(const std::string& toml_text, const std::string& origin,
   return c;
 }
 
-Case load_case(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+std::string read_input_file(const std::filesystem::path& file, const std::string& what) {
   std::ifstream in(file);
-  if (!in) throw CaseError(file.string(), "(file)", "cannot open the case file");
+  if (!in) throw CaseError(file.string(), "(file)", "cannot open the " + what);
   std::ostringstream text;
   text << in.rdbuf();
-  return parse_case(text.str(), file.string(), overrides);
+  return text.str();
+}
+
+Case load_case(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  return parse_case(read_input_file(file, "case file"), file.string(), overrides);
 }
 
 nlohmann::json case_to_json(const Case& c) {

@@ -29,6 +29,9 @@ struct CaseKeyInfo {
   std::string section, key, type, unit, default_value, range, description;
 };
 
+// The whole text of an input file; a CaseError naming it ("cannot open the <what>") if unreadable.
+std::string read_input_file(const std::filesystem::path& file, const std::string& what);
+
 // Parses FILE, applies each "section.key=value" override (value in TOML syntax; bare words are
 // taken as strings) and validates every key and range. Throws CaseError.
 Case load_case(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});

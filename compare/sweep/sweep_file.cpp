@@ -165,11 +165,7 @@ SweepSpec parse_sweep(const std::string& toml_text, const std::filesystem::path&
 }
 
 SweepSpec load_sweep(const std::filesystem::path& file, const std::vector<std::string>& extra_overrides) {
-  std::ifstream in(file);
-  if (!in) throw CaseError(file.string(), "(file)", "cannot open the sweep file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_sweep(text.str(), file, extra_overrides);
+  return parse_sweep(read_input_file(file, "sweep file"), file, extra_overrides);
 }
 
 }  // namespace silo
