@@ -139,20 +139,20 @@ void run_point_continuum(const silo::SweepPoint& p, const fs::path& dir, Log& lo
 // Runs this rank's points. Throws the first failure (Interrupted after checkpointing).
 void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const SweepArgs& a,
                 const Session& s) {
-  std::vector<std::size_t> dem_todo, cont_todo;
+  std::vector<std::size_t> dem_pending, cont_pending;
   for (std::size_t k = 0; k < spec.points.size(); ++k) {
     if (static_cast<int>(k % static_cast<std::size_t>(s.size)) != s.rank) continue;
     const fs::path dir = sweep_dir / spec.points[k].dir;
-    if (!dem_done(dir)) dem_todo.push_back(k);
-    if (spec.continuum && !continuum_done(dir)) cont_todo.push_back(k);
+    if (!dem_done(dir)) dem_pending.push_back(k);
+    if (spec.continuum && !continuum_done(dir)) cont_pending.push_back(k);
     if (!dem_done(dir) || (spec.continuum && !continuum_done(dir)))
       if (!fs::exists(dir / "case.toml"))
         silo::write_file_atomically(dir / "case.toml", silo::case_to_toml(spec.points[k].c));
   }
   Log log;
-  if (dem_todo.empty() && cont_todo.empty()) return;
-  log.line("sweep: rank " + std::to_string(s.rank) + " runs " + std::to_string(dem_todo.size()) +
-           " DEM and " + std::to_string(cont_todo.size()) + " continuum point(s) on " +
+  if (dem_pending.empty() && cont_pending.empty()) return;
+  log.line("sweep: rank " + std::to_string(s.rank) + " runs " + std::to_string(dem_pending.size()) +
+           " DEM and " + std::to_string(cont_pending.size()) + " continuum point(s) on " +
            std::to_string(a.jobs) + " thread(s)");
   silo::Progress progress(std::cerr);
   std::atomic<std::size_t> next{0};
@@ -167,9 +167,9 @@ void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Sw
     return failure != nullptr;
   };
   auto dem_worker = [&] {
-    for (std::size_t i = next++; i < dem_todo.size(); i = next++) {
+    for (std::size_t i = next++; i < dem_pending.size(); i = next++) {
       if (failed() || (s.stop && s.stop->load())) return;
-      const auto& p = spec.points[dem_todo[i]];
+      const auto& p = spec.points[dem_pending[i]];
       try {
         run_point_dem(p, sweep_dir / p.dir, a, s, &progress, log);
       } catch (...) {
@@ -182,16 +182,16 @@ void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Sw
   // jobs - 1 helper threads are started; without, jobs - 1 as well (the main thread is a worker).
   std::vector<std::thread> pool;
   const std::size_t jobs = static_cast<std::size_t>(a.jobs);
-  const std::size_t helpers = cont_todo.empty() ? std::min(jobs, std::max<std::size_t>(dem_todo.size(), 1)) - 1
-                                                : std::min(jobs - 1, dem_todo.size());
+  const std::size_t helpers = cont_pending.empty() ? std::min(jobs, std::max<std::size_t>(dem_pending.size(), 1)) - 1
+                                                : std::min(jobs - 1, dem_pending.size());
   for (std::size_t t = 0; t < helpers; ++t) pool.emplace_back(dem_worker);
-  if (!cont_todo.empty()) {
+  if (!cont_pending.empty()) {
     try {
       // Under mpirun each rank solves its own points: PETSc on MPI_COMM_SELF (set before
       // PetscInitialize, which the session calls).
       if (s.mpi && s.size > 1) PETSC_COMM_WORLD = MPI_COMM_SELF;
       silo::continuum::PetscSession petsc(s.petsc_argc, s.petsc_argv);
-      for (std::size_t k : cont_todo) {
+      for (std::size_t k : cont_pending) {
         if (failed() || (s.stop && s.stop->load())) break;
         const auto& p = spec.points[k];
         run_point_continuum(p, sweep_dir / p.dir, log);
