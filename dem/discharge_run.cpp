@@ -54,24 +54,30 @@ double packing_fraction_in_box(const Particles& p, double x0, double x1, double 
   return area / ((x1 - x0) * (y1 - y0));
 }
 
+namespace {
+
+constexpr double kSettleChunk = 0.1;  // energy check interval while settling [sqrt(d/g)]
+
+// One chunk of settling; true when the kinetic energy per grain is below dem.settle_energy.
+bool settle_chunk(SiloSystem& s, const Case& c) {
+  s.advance(kSettleChunk);
+  return s.kinetic_energy() < c.dem.settle_energy * mean_grain_mass(c.grains.polydispersity) *
+                                  static_cast<double>(s.particles().size());
+}
+
+}  // namespace
+
 double settle(SiloSystem& s, const Case& c, bool& settled, Progress* progress,
               const std::string& task) {
-  constexpr double kCheckEvery = 0.1;  // [sqrt(d/g)]
-  const double threshold = c.dem.settle_energy * mean_grain_mass(c.grains.polydispersity) *
-                           static_cast<double>(s.particles().size());
   const double t0 = s.time();
   settled = false;
   const auto wall0 = Clock::now();
-  while (s.time() - t0 < c.dem.settle_time) {
-    s.advance(kCheckEvery);
+  while (s.time() - t0 < c.dem.settle_time && !settled) {
+    settled = settle_chunk(s, c);
     if (progress) {
       const double rate = static_cast<double>(s.particles().size()) * (s.time() - t0) / s.dt() /
                           std::max(seconds_since(wall0), 1e-9);
       progress->update(task, "settle", s.time() - t0, c.dem.settle_time, rate, "particle-steps/s");
-    }
-    if (s.kinetic_energy() < threshold) {
-      settled = true;
-      break;
     }
   }
   return s.time() - t0;
@@ -171,7 +177,6 @@ RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progres
   std::ostringstream task_name;
   task_name << "run " << run_index + 1 << "/" << c.dem.runs;
   const std::string task = task_name.str();
-  constexpr double kSettleChunk = 0.1;  // energy check interval while settling [sqrt(d/g)]
 
   RunState st;
   auto make_system = [&]() -> SiloSystem {
@@ -188,8 +193,6 @@ RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progres
   const auto per_block = static_cast<std::size_t>(
       std::max<long long>(1, std::llround(c.dem.block_time / c.dem.sample_interval)));
   const FieldGrid grid = coarse_graining_grid(c);
-  const double settle_threshold = c.dem.settle_energy * mean_grain_mass(c.grains.polydispersity) *
-                                  static_cast<double>(res.n_particles);
   Clock::time_point discharge_wall0 = Clock::now();
   auto wall = [&] { return st.wall_before + seconds_since(wall0); };
   auto discharge_wall = [&] {
@@ -210,16 +213,15 @@ RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progres
   while (st.phase != Phase::done) {
     switch (st.phase) {
       case Phase::settle: {
-        s.advance(kSettleChunk);
+        const bool calm = settle_chunk(s, c);
         report("settle", s.time() - st.phase_start, c.dem.settle_time);
-        const bool calm = s.kinetic_energy() < settle_threshold;
         if (calm || s.time() - st.phase_start >= c.dem.settle_time - 0.5 * s.dt()) {
           res.settled = calm;
           res.settle_time_used = s.time() - st.phase_start;
           if (!calm)
             res.warnings.push_back("kinetic energy per grain still above dem.settle_energy after "
                                    "dem.settle_time; the packing was opened unsettled");
-          res.settled_height = s.pile_top();
+          res.settled_height = s.surface_height();
           const double half = c.silo.width / 2;
           res.phi0 = packing_fraction_in_box(s.particles(), -half + 2, half - 2, 2,
                                              std::max(3.0, res.settled_height - 3));

@@ -39,11 +39,16 @@ struct Particles {
     id.assign(n, 0);
   }
 
-  // Every per-grain real array, so a re-sort permutes each of them exactly once.
-  std::vector<std::vector<double>*> real_arrays() {
-    return {&x, &y, &vx, &vy, &omega, &fx, &fy, &torque, &radius, &mass, &inv_mass,
-            &inv_inertia, &wall_eta, &x_ref, &y_ref};
+  // One list of every per-grain real array (mutable or const through Self).
+  template <class Self>
+  static auto arrays_of(Self& p) {
+    return std::vector{&p.x, &p.y, &p.vx, &p.vy, &p.omega, &p.fx, &p.fy, &p.torque, &p.radius,
+                       &p.mass, &p.inv_mass, &p.inv_inertia, &p.wall_eta, &p.x_ref, &p.y_ref};
   }
+
+  // Every per-grain real array, so a re-sort permutes (and a checkpoint saves) each exactly once.
+  std::vector<std::vector<double>*> real_arrays() { return arrays_of(*this); }
+  std::vector<const std::vector<double>*> real_arrays() const { return arrays_of(*this); }
 };
 
 }  // namespace silo::dem

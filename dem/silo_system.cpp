@@ -38,8 +38,7 @@ SiloSystem::SiloSystem(const Case& c, Particles grains, std::uint64_t seed, NoIn
 
 void SiloSystem::save(ArchiveWriter& w) const {
   if (!parked_.empty()) throw std::logic_error("SiloSystem::save with parked grains: call rebuild_now");
-  auto& p = const_cast<Particles&>(p_);  // real_arrays() hands out pointers; nothing is modified
-  for (const auto* array : p.real_arrays()) w.put(*array);
+  for (const auto* array : p_.real_arrays()) w.put(*array);
   w.put(p_.id);
   w.put(geometry_.closed);
   w.put(steps_);

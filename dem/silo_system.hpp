@@ -101,7 +101,7 @@ class SiloSystem {
   double kinetic_energy() const;       // translational + rotational [rho g d^3]
   // Net mass that crossed y = 0 downwards since the last call, and reset.
   double take_outflow_mass();
-  double pile_top() const { return surface_; }  // pile surface at the last rebuild [d]
+  double surface_height() const { return surface_; }  // pile_surface at the last rebuild [d]
   // Gravity in units of g; (0, -1) by default. Verification tests switch it off or tilt it.
   void set_gravity(double gx, double gy) {
     gravity_x_ = gx;

@@ -1,6 +1,7 @@
 // The case schema: every key once, with its type, unit, default and allowed range. Parsing walks
 // the TOML tables and rejects anything the schema does not know, so a typo is never ignored.
 #include "compare/case/case_file.hpp"
+#include "compare/case/toml_input.hpp"
 
 #include <cmath>
 #include <functional>
@@ -342,17 +343,20 @@ void validate_cross_fields(const Case& c, const std::string& origin) {
 
 }  // namespace
 
-Case parse_case(const std::string& toml_text, const std::string& origin,
-                const std::vector<std::string>& overrides) {
-  Case c;
-  toml::table root;
+toml::table parse_toml_input(const std::string& text, const std::string& origin) {
   try {
-    root = toml::parse(toml_text, origin);
+    return toml::parse(text, origin);
   } catch (const toml::parse_error& e) {
     std::ostringstream where;
     where << "line " << e.source().begin.line << ", column " << e.source().begin.column;
     throw CaseError(origin, where.str(), "TOML syntax error: " + std::string(e.description()));
   }
+}
+
+Case parse_case(const std::string& toml_text, const std::string& origin,
+                const std::vector<std::string>& overrides) {
+  Case c;
+  const toml::table root = parse_toml_input(toml_text, origin);
   apply_table(c, root, origin);
   for (const auto& o : overrides) apply_table(c, override_table(o), "--set " + o);
   validate_cross_fields(c, origin);

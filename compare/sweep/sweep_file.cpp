@@ -10,6 +10,7 @@
 #include <toml++/toml.h>
 
 #include "compare/case/case_file.hpp"
+#include "compare/case/toml_input.hpp"
 
 namespace silo {
 
@@ -66,14 +67,7 @@ std::string sweep_point_name(double fill_height, double orifice) {
 SweepSpec parse_sweep(const std::string& toml_text, const std::filesystem::path& file,
                       const std::vector<std::string>& extra_overrides) {
   const std::string origin = file.string();
-  toml::table root;
-  try {
-    root = toml::parse(toml_text, origin);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream where;
-    where << "line " << e.source().begin.line << ", column " << e.source().begin.column;
-    throw CaseError(origin, where.str(), "TOML syntax error: " + std::string(e.description()));
-  }
+  const toml::table root = parse_toml_input(toml_text, origin);
   SweepSpec s;
   s.file = file;
   s.name = file.stem().string();
