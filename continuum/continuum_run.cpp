@@ -213,11 +213,12 @@ ContinuumResult run(const Case& c, std::ostream& progress) {
   return res;
 }
 
-void write_outputs(const ContinuumResult& result, const Case& c, const std::filesystem::path& out_dir) {
+void write_outputs(const ContinuumResult& result, const Case& c, const std::filesystem::path& out_dir,
+                   const std::string& side) {
   int rank = 0;
   MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
   if (rank != 0) return;
-  const std::filesystem::path dir = out_dir / "continuum";
+  const std::filesystem::path dir = out_dir / side;
   std::filesystem::create_directories(dir);
   nlohmann::json attrs = result.summary;
   attrs.erase("petsc_options_database");

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <iosfwd>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -45,7 +46,9 @@ ContinuumResult run(const Case& c, std::ostream& progress);
 // coarse_graining.width over [-W/2, W/2] x [0, H]) and out_dir/continuum/solver_fields.h5 + .xmf
 // (the solver grid). Summary keys: mass_flow_rate, mass_flow_rate_steadiness, y_t_axis,
 // sigma_yy_base_mean, sigma_yy_at_y_t_axis, bulk_density, cells, cell_size, steps, wall_seconds,
-// converged, residuals, solver_options, and more (docs/continuum-numerics.md).
-void write_outputs(const ContinuumResult& result, const Case& c, const std::filesystem::path& out_dir);
+// converged, residuals, solver_options, and more (docs/continuum-numerics.md). `side` names the
+// subdirectory: "continuum", or "continuum_calibrated" for a sweep's DEM-calibrated solves.
+void write_outputs(const ContinuumResult& result, const Case& c, const std::filesystem::path& out_dir,
+                   const std::string& side = "continuum");
 
 }  // namespace silo::continuum

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 namespace siloapp {
 
 struct SweepArgs {
@@ -14,6 +16,7 @@ struct SweepArgs {
   int jobs = 1;                        // points at once on this process (each DEM single-threaded)
   bool report = true;
   bool dry_run = false;                // validate and list the points, run nothing, write nothing
+  bool calibrated = false;             // also the DEM-calibrated continuum (or the sweep file's key)
 };
 
 struct Session {
@@ -27,6 +30,20 @@ struct Session {
 // `siloflow sweep`: runs the points not yet done, then (rank 0) fits, sweep.json and the report.
 // Returns the exit code; throws silo::CaseError for invalid input (before anything is written).
 int cmd_sweep(const SweepArgs& a, const Session& s);
+
+// mu(I) parameters calibrated from result directories, the same on every MPI rank.
+struct SharedCalibration {
+  double mu_s = 0, mu_2 = 0, I0 = 0;
+  nlohmann::json note;  // calibration.json's content (rank 0 only; null elsewhere)
+};
+
+// Rank 0 fits mu(I) to the pooled dem/fields.h5 of DIRS and writes OUT_DIR/calibration/
+// (silo::calibrate_result_dirs); the parameters are broadcast when MPI is active. Throws
+// std::runtime_error on every rank when rank 0 could not fit (a missing fields file included) or
+// the fit gives a mu(I) the continuum cannot use (needs 0 < mu_s < mu_2, I0 > 0). Collective when
+// mpi_active.
+SharedCalibration calibrate_on_rank0(const std::vector<std::filesystem::path>& dirs,
+                                     const std::filesystem::path& out_dir, int rank, bool mpi_active);
 
 // /usr/bin/python3 compare/report/report.py DIR; the script's exit status (1 if it did not run).
 int run_report(const std::filesystem::path& dir);

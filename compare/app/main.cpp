@@ -136,38 +136,12 @@ nlohmann::json run_continuum(const silo::Case& c, const std::filesystem::path& d
 // Returns the note for compare/summary.json. Throws std::runtime_error when it cannot be made or
 // gives parameters the continuum cannot use.
 nlohmann::json apply_calibration(silo::Case& c, const std::filesystem::path& dir, const MpiSession& mpi) {
-  double fit[4] = {0, 0, 0, 0};  // ok, mu_s, mu_2, I0
-  std::string why;
-  nlohmann::json note;
-  if (mpi.rank == 0) {
-    try {
-      const auto r = silo::calibrate_result_dir(dir);
-      fit[0] = r.fit.status.converged ? 1 : 0;
-      fit[1] = r.fit.mu_s.value;
-      fit[2] = r.fit.mu_2.value;
-      fit[3] = r.fit.I0.value;
-      if (!r.fit.status.converged) why = "the mu(I) fit did not converge: " + r.fit.status.message;
-      note = silo::calibration_json(r);
-      std::cout << "calibrate: mu_s " << r.fit.mu_s.value << " +- " << r.fit.mu_s.error << ", mu_2 "
-                << r.fit.mu_2.value << " +- " << r.fit.mu_2.error << ", I0 " << r.fit.I0.value << " +- "
-                << r.fit.I0.error << " from " << r.cells_used << " cells, I in [" << r.fit.I_min << ", "
-                << r.fit.I_max << "]; wrote " << (dir / "calibration").string() << "/rheology.toml\n";
-    } catch (const std::exception& e) {
-      why = e.what();
-    }
-  }
-  if (mpi.active) MPI_Bcast(fit, 4, MPI_DOUBLE, 0, MPI_COMM_WORLD);
-  if (fit[0] != 1) throw std::runtime_error("calibration failed" + (why.empty() ? std::string(" on rank 0") : ": " + why));
-  if (!(fit[2] > fit[1] && fit[1] > 0 && fit[3] > 0))
-    throw std::runtime_error("the calibrated mu(I) (mu_s " + std::to_string(fit[1]) + ", mu_2 " +
-                             std::to_string(fit[2]) + ", I0 " + std::to_string(fit[3]) +
-                             ") is not usable by the continuum (needs 0 < mu_s < mu_2, I0 > 0); see " +
-                             (dir / "calibration" / "calibration.json").string());
-  c.rheology.mu_s = fit[1];
-  c.rheology.mu_2 = fit[2];
-  c.rheology.I0 = fit[3];
+  const auto cal = siloapp::calibrate_on_rank0({dir}, dir, mpi.rank, mpi.active);
+  c.rheology.mu_s = cal.mu_s;
+  c.rheology.mu_2 = cal.mu_2;
+  c.rheology.I0 = cal.I0;
   return {{"source", "calibrated from " + (dir / "dem" / "fields.h5").string() + " (calibration/)"},
-          {"mu_s", fit[1]}, {"mu_2", fit[2]}, {"I0", fit[3]}, {"calibration", note}};
+          {"mu_s", cal.mu_s}, {"mu_2", cal.mu_2}, {"I0", cal.I0}, {"calibration", cal.note}};
 }
 
 int cmd_check(const CaseArgs& a) {
@@ -213,6 +187,9 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   sweep_cmd->add_option("--set", sweep_args.overrides, "override a case key of every point: section.key=value");
   sweep_cmd->add_flag("--dry-run", sweep_args.dry_run, "validate the sweep and list its points; run nothing");
+  sweep_cmd->add_flag("--calibrated", sweep_args.calibrated,
+                      "also solve each point's continuum with the mu(I) calibrated from the sweep's pooled "
+                      "DEM fields (SWEEPDIR/calibration/, POINT/continuum_calibrated/)");
   bool no_report = false;
   sweep_cmd->add_flag("--no-report", no_report, "skip report.py (fits and sweep.json are written)");
   std::string calibrate_dir;

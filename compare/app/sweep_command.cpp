@@ -17,12 +17,14 @@
 #include <mpi.h>
 #include <petscsys.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <exception>
 #include <fstream>
 #include <iostream>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -72,12 +74,13 @@ void compare_point(const fs::path& dir, const silo::Case& c) {
   silo::write_file_atomically(dir / "compare" / "summary.json", cmp.dump(2) + "\n");
 }
 
-nlohmann::json listing(const silo::SweepSpec& spec, const fs::path& sweep_dir) {
+nlohmann::json listing(const silo::SweepSpec& spec, const fs::path& sweep_dir, bool calibrated) {
   nlohmann::json j;
   j["sweep_file"] = fs::absolute(spec.file).lexically_normal().string();
   j["base_case"] = fs::absolute(spec.base).lexically_normal().string();
   j["set"] = spec.set;
   j["continuum"] = spec.continuum;
+  j["calibrated"] = calibrated;  // POINT/continuum_calibrated/ and calibration/ (sweep --calibrated)
   j["orifice"] = spec.orifice;
   j["fill_height"] = spec.fill_height;
   j["fits"] = "compare/fits.json";
@@ -149,6 +152,16 @@ void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Sw
       if (!fs::exists(dir / "case.toml"))
         silo::write_file_atomically(dir / "case.toml", silo::case_to_toml(spec.points[k].c));
   }
+  // Longest first, so the biggest point does not start last and run alone on one core at the
+  // end (the points are single-threaded). The cost proxy is grains x simulated time x runs; the
+  // grain count scales with W x H. Ties keep the sweep's order.
+  auto dem_cost = [&](std::size_t k) {
+    const silo::Case& c = spec.points[k].c;
+    return c.silo.width * c.silo.fill_height * static_cast<double>(c.dem.runs) *
+           (c.dem.settle_time + c.dem.transient_time + c.dem.average_time);
+  };
+  std::stable_sort(dem_pending.begin(), dem_pending.end(),
+                   [&](std::size_t lhs, std::size_t rhs) { return dem_cost(lhs) > dem_cost(rhs); });
   Log log;
   if (dem_pending.empty() && cont_pending.empty()) return;
   log.line("sweep: rank " + std::to_string(s.rank) + " runs " + std::to_string(dem_pending.size()) +
@@ -187,10 +200,6 @@ void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Sw
   for (std::size_t t = 0; t < helpers; ++t) pool.emplace_back(dem_worker);
   if (!cont_pending.empty()) {
     try {
-      // Under mpirun each rank solves its own points: PETSc on MPI_COMM_SELF (set before
-      // PetscInitialize, which the session calls).
-      if (s.mpi && s.size > 1) PETSC_COMM_WORLD = MPI_COMM_SELF;
-      silo::continuum::PetscSession petsc(s.petsc_argc, s.petsc_argv);
       for (std::size_t k : cont_pending) {
         if (failed() || (s.stop && s.stop->load())) break;
         const auto& p = spec.points[k];
@@ -208,10 +217,73 @@ void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Sw
                                  "in progress were checkpointed");
 }
 
+// The calibrated continuum of a point is done when its summary records the current calibration
+// (a sweep that gained DEM points recalibrates, and its calibrated solves are redone).
+bool calibrated_done(const fs::path& dir, const SharedCalibration& cal) {
+  const fs::path f = dir / "continuum_calibrated" / "summary.json";
+  if (!fs::exists(f)) return false;
+  const auto j = read_json(f);
+  if (!j.contains("rheology")) return false;
+  const auto& r = j["rheology"];
+  return r.value("mu_s", -1.0) == cal.mu_s && r.value("mu_2", -1.0) == cal.mu_2 && r.value("I0", -1.0) == cal.I0;
+}
+
+std::string calibration_source(std::size_t points) {
+  return "calibrated from the pooled DEM fields of the sweep's " + std::to_string(points) +
+         " point(s) (SWEEPDIR/calibration/)";
+}
+
+// Stage 2 of `sweep --calibrated`, after every point's DEM is done on every rank: one mu(I) fit
+// over all points' DEM fields (rank 0, broadcast), then this rank's points solved with it into
+// POINT/continuum_calibrated/, one after another (PETSc is not thread-safe). Returns the
+// calibration for the summaries.
+SharedCalibration run_calibrated_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Session& s) {
+  std::vector<fs::path> dirs;
+  for (const auto& p : spec.points) dirs.push_back(sweep_dir / p.dir);
+  const SharedCalibration cal = calibrate_on_rank0(dirs, sweep_dir, s.rank, s.mpi && s.size > 1);
+  Log log;
+  for (std::size_t k = 0; k < spec.points.size(); ++k) {
+    if (static_cast<int>(k % static_cast<std::size_t>(s.size)) != s.rank) continue;
+    if (s.stop && s.stop->load())
+      throw silo::dem::Interrupted("sweep stopped; the finished calibrated points are kept");
+    const auto& p = spec.points[k];
+    const fs::path dir = sweep_dir / p.dir;
+    if (calibrated_done(dir, cal)) continue;
+    silo::Case c = p.c;
+    c.rheology.mu_s = cal.mu_s;
+    c.rheology.mu_2 = cal.mu_2;
+    c.rheology.I0 = cal.I0;
+    silo::continuum::validate(c);
+    log.line(label(p) + ": calibrated continuum started");
+    std::ostringstream progress;
+    auto result = silo::continuum::run(c, progress);
+    result.summary["rheology"] = rheology_note(c, calibration_source(spec.points.size()));
+    silo::continuum::write_outputs(result, c, dir, "continuum_calibrated");
+    log.line(label(p) + ": calibrated continuum done, m_f " + value(result.summary, "mass_flow_rate") +
+             (result.summary.value("converged", false) ? " (steady)" : " (NOT steady)"));
+  }
+  return cal;
+}
+
+// Every rank reaches the reduction, also after a failure, so no rank waits forever. Rethrows this
+// rank's failure; returns false (rank 0 says so) when only another rank failed.
+bool all_ranks_ok(const std::exception_ptr& failure, const Session& s) {
+  if (s.mpi && s.size > 1) {
+    int ok = failure ? 0 : 1, all_ok = 0;
+    MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    if (failure) std::rethrow_exception(failure);
+    if (!all_ok && s.rank == 0) std::cerr << "error: another MPI rank failed; its points are not done\n";
+    return all_ok != 0;
+  }
+  if (failure) std::rethrow_exception(failure);
+  return true;
+}
+
 }  // namespace
 
 int cmd_sweep(const SweepArgs& a, const Session& s) {
   const silo::SweepSpec spec = silo::load_sweep(a.file, a.overrides);
+  const bool calibrated = a.calibrated || spec.calibrated;
   for (const auto& p : spec.points) {
     silo::dem::validate(p.c);
     if (spec.continuum) silo::continuum::validate(p.c);
@@ -236,28 +308,34 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
                 << (d ? "  done" : "  to run") << "\n";
     }
     std::cout << "sweep '" << spec.file.string() << "' is valid: " << spec.points.size() << " point(s), "
-              << done << " done; continuum " << (spec.continuum ? "on" : "off") << "\n";
+              << done << " done; continuum " << (spec.continuum ? "on" : "off") << "; calibrated continuum "
+              << (calibrated ? "on" : "off") << "\n";
     return 0;
   }
-  if (s.rank == 0) silo::write_file_atomically(sweep_dir / "sweep.json", listing(spec, sweep_dir).dump(2) + "\n");
+  if (s.rank == 0) silo::write_file_atomically(sweep_dir / "sweep.json", listing(spec, sweep_dir, calibrated).dump(2) + "\n");
 
-  // Every rank reaches the reduction, also after a failure, so no rank waits forever.
+  // One PETSc session for both stages (PETSc cannot be initialised twice). Under mpirun each rank
+  // solves its own points: PETSc on MPI_COMM_SELF, set before PetscInitialize.
+  std::optional<silo::continuum::PetscSession> petsc;
+  if (spec.continuum || calibrated) {
+    if (s.mpi && s.size > 1) PETSC_COMM_WORLD = MPI_COMM_SELF;
+    petsc.emplace(s.petsc_argc, s.petsc_argv);
+  }
   std::exception_ptr failure;
   try {
     run_points(spec, sweep_dir, a, s);
   } catch (...) {
     failure = std::current_exception();
   }
-  if (s.mpi && s.size > 1) {
-    int ok = failure ? 0 : 1, all_ok = 0;
-    MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
-    if (failure) std::rethrow_exception(failure);
-    if (!all_ok) {
-      if (s.rank == 0) std::cerr << "error: another MPI rank failed; its points are not done\n";
-      return 1;
+  if (!all_ranks_ok(failure, s)) return 1;
+  std::optional<SharedCalibration> calibration;
+  if (calibrated) {
+    try {
+      calibration = run_calibrated_points(spec, sweep_dir, s);
+    } catch (...) {
+      failure = std::current_exception();
     }
-  } else if (failure) {
-    std::rethrow_exception(failure);
+    if (!all_ranks_ok(failure, s)) return 1;
   }
   if (s.rank != 0) return 0;
 
@@ -272,13 +350,19 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
   const auto fits = silo::sweep_fits(results);
   auto comparison = silo::sweep_comparison(fits);
   if (!spec.points.empty()) comparison["rheology"] = rheology_note(spec.points.front().c, "the case's [rheology]");
+  if (calibration) {
+    comparison["calibrated"] = silo::sweep_comparison(fits, "continuum_calibrated");
+    comparison["calibrated"]["rheology"] = {{"source", calibration_source(spec.points.size())},
+                                            {"mu_s", calibration->mu_s}, {"mu_2", calibration->mu_2},
+                                            {"I0", calibration->I0}, {"calibration", calibration->note}};
+  }
   silo::write_file_atomically(sweep_dir / "compare" / "fits.json", fits.dump(2) + "\n");
   silo::write_file_atomically(sweep_dir / "compare" / "summary.json", comparison.dump(2) + "\n");
-  silo::write_file_atomically(sweep_dir / "sweep.json", listing(spec, sweep_dir).dump(2) + "\n");
+  silo::write_file_atomically(sweep_dir / "sweep.json", listing(spec, sweep_dir, calibrated).dump(2) + "\n");
   std::cout << "sweep: " << spec.points.size() << " point(s) done; wrote "
             << (sweep_dir / "compare" / "fits.json").string() << ", summary.json, "
             << (sweep_dir / "sweep.json").string() << "\n";
-  for (const char* side : {"dem", "continuum"}) {
+  for (const char* side : {"dem", "continuum", "continuum_calibrated"}) {
     if (!fits.contains("beverloo") || !fits["beverloo"].contains(side)) continue;
     for (const auto& e : fits["beverloo"][side])
       std::cout << "  " << side << " Beverloo H = " << e["fill_height"] << ": C' "

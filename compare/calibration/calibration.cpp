@@ -35,8 +35,12 @@ double mu_stderr(double sxx, double sxy, double syy, double exx, double exy, dou
 
 }  // namespace
 
-CalibrationResult calibrate_mu_of_I(const FieldSet& fields, const std::string& source,
-                                    const CalibrationOptions& o) {
+namespace {
+
+// Appends the cells of `fields` that pass the selection to r.I, r.mu, r.mu_stderr; clears
+// `weighted` when a selected cell has no usable stderr.
+void select_cells(const FieldSet& fields, const std::string& source, const CalibrationOptions& o,
+                  CalibrationResult& r, bool& weighted) {
   for (const char* name : {"vx", "vy", "sigma_xx", "sigma_xy", "sigma_yy"})
     if (!fields.has(name))
       throw std::runtime_error(source + ": field '" + std::string(name) + "' is missing (needed for mu(I))");
@@ -50,12 +54,7 @@ CalibrationResult calibrate_mu_of_I(const FieldSet& fields, const std::string& s
   if (!packing) throw std::runtime_error(source + ": neither 'phi' nor 'density' is present");
   const Field &sxx = fs.at("sigma_xx"), &sxy = fs.at("sigma_xy"), &syy = fs.at("sigma_yy");
   const double x_lo = g.x0, x_hi = g.x0 + static_cast<double>(g.nx) * g.dx, y_lo = g.y0;
-
-  CalibrationResult r;
-  r.options = o;
-  r.source = source;
-  r.cells_total = g.size();
-  bool weighted = true;
+  r.cells_total += g.size();
   for (std::size_t j = 0; j < g.ny; ++j)
     for (std::size_t i = 0; i < g.nx; ++i) {
       const std::size_t k = g.index(i, j);
@@ -71,15 +70,33 @@ CalibrationResult calibrate_mu_of_I(const FieldSet& fields, const std::string& s
       r.mu_stderr.push_back(e);
       weighted = weighted && std::isfinite(e) && e > 0;
     }
+}
+
+}  // namespace
+
+CalibrationResult calibrate_mu_of_I(const std::vector<SourcedFields>& sets, const CalibrationOptions& o) {
+  if (sets.empty()) throw std::runtime_error("mu(I) calibration: no fields given");
+  CalibrationResult r;
+  r.options = o;
+  bool weighted = true;
+  for (const auto& s : sets) {
+    select_cells(*s.fields, s.source, o, r, weighted);
+    r.source += (r.source.empty() ? "" : ", ") + s.source;
+  }
   r.cells_used = r.I.size();
   if (!weighted) r.mu_stderr.clear();
   if (r.cells_used < 4)
-    throw std::runtime_error(source + ": only " + std::to_string(r.cells_used) +
+    throw std::runtime_error(r.source + ": only " + std::to_string(r.cells_used) +
                              " cells pass the calibration selection (phi > " + std::to_string(o.min_phi) +
                              ", P > " + std::to_string(o.min_pressure) + ", I in [" + std::to_string(o.min_I) +
                              ", " + std::to_string(o.max_I) + "]); mu(I) needs at least 4");
   r.fit = fit_mu_of_I(r.I, r.mu, r.mu_stderr);
   return r;
+}
+
+CalibrationResult calibrate_mu_of_I(const FieldSet& fields, const std::string& source,
+                                    const CalibrationOptions& o) {
+  return calibrate_mu_of_I(std::vector<SourcedFields>{{&fields, source}}, o);
 }
 
 nlohmann::json calibration_json(const CalibrationResult& r) {
@@ -111,23 +128,35 @@ nlohmann::json calibration_json(const CalibrationResult& r) {
   return j;
 }
 
-CalibrationResult calibrate_result_dir(const std::filesystem::path& dir, const CalibrationOptions& o) {
-  const auto h5 = dir / "dem" / "fields.h5";
-  if (!std::filesystem::exists(h5))
-    throw CaseError(h5.string(), "(file)", "does not exist: not a DEM result directory (run "
-                    "`siloflow dem CASE --out " + dir.string() + "` first)");
-  const FieldSet fs = read_fields_h5(h5);
-  CalibrationResult r = calibrate_mu_of_I(fs, h5.string(), o);
-  std::string toml = "# mu(I) calibrated from " + h5.string() + " by `siloflow calibrate`\n";
+CalibrationResult calibrate_result_dirs(const std::vector<std::filesystem::path>& dirs,
+                                        const std::filesystem::path& out_dir, const CalibrationOptions& o) {
+  std::vector<FieldSet> fields;
+  std::vector<SourcedFields> sets;
+  fields.reserve(dirs.size());
+  for (const auto& dir : dirs) {
+    const auto h5 = dir / "dem" / "fields.h5";
+    if (!std::filesystem::exists(h5))
+      throw CaseError(h5.string(), "(file)", "does not exist: not a DEM result directory (run "
+                      "`siloflow dem CASE --out " + dir.string() + "` first)");
+    fields.push_back(read_fields_h5(h5));
+    sets.push_back({&fields.back(), h5.string()});
+  }
+  CalibrationResult r = calibrate_mu_of_I(sets, o);
+  std::string toml = "# mu(I) calibrated by siloflow from the DEM fields of " + std::to_string(dirs.size()) +
+                     " result director" + (dirs.size() == 1 ? "y" : "ies") + ": " + r.source + "\n";
   toml += "# " + std::to_string(r.cells_used) + " of " + std::to_string(r.cells_total) +
           " cells: phi > " + nlohmann::json(o.min_phi).dump() + ", P > " + nlohmann::json(o.min_pressure).dump() +
           " rho g d, I in [" + nlohmann::json(o.min_I).dump() + ", " + nlohmann::json(o.max_I).dump() +
           "], at least " + nlohmann::json(o.wall_margin).dump() + " d from the side walls and the base\n";
   toml += "# paste this block into a case file (or run `siloflow run CASE --calibrated`)\n";
   toml += rheology_toml(r.fit);
-  write_file_atomically(dir / "calibration" / "rheology.toml", toml);
-  write_file_atomically(dir / "calibration" / "calibration.json", calibration_json(r).dump(2) + "\n");
+  write_file_atomically(out_dir / "calibration" / "rheology.toml", toml);
+  write_file_atomically(out_dir / "calibration" / "calibration.json", calibration_json(r).dump(2) + "\n");
   return r;
+}
+
+CalibrationResult calibrate_result_dir(const std::filesystem::path& dir, const CalibrationOptions& o) {
+  return calibrate_result_dirs({dir}, dir, o);
 }
 
 }  // namespace silo

@@ -44,11 +44,23 @@ struct CalibrationResult {
   std::string source;                    // the fields file
 };
 
+// One fields file of a pooled calibration: the fields and the name errors and the JSON use.
+struct SourcedFields {
+  const FieldSet* fields = nullptr;
+  std::string source;
+};
+
 // Selects the cells of `fields` (which need vx, vy, sigma_xx, sigma_xy, sigma_yy; the derived
 // fields are recomputed by add_derived_fields) and fits. The silo walls are at the grid's x edges
 // and its lower y edge. Throws std::runtime_error naming `source` if fields are missing or fewer
 // than 4 cells pass (fit_mu_of_I needs 4).
 CalibrationResult calibrate_mu_of_I(const FieldSet& fields, const std::string& source,
+                                    const CalibrationOptions& options = {});
+
+// The same over several fields files (each with its own grid): the selected cells of all of them
+// are pooled into one fit, e.g. the points of a sweep, which together cover a wider I range than
+// any one silo. cells_total is the sum; source lists the files.
+CalibrationResult calibrate_mu_of_I(const std::vector<SourcedFields>& sets,
                                     const CalibrationOptions& options = {});
 
 // calibration.json: values with errors, I range, cells used, chi2, the selection rules.
@@ -60,5 +72,11 @@ nlohmann::json calibration_json(const CalibrationResult& r);
 // dem/fields.h5 is a CaseError (invalid input, exit code 2).
 CalibrationResult calibrate_result_dir(const std::filesystem::path& dir,
                                        const CalibrationOptions& options = {});
+
+// Pooled over DIRS' dem/fields.h5 (calibrate_mu_of_I over several sets), written to
+// OUT_DIR/calibration/ the same way. A missing dem/fields.h5 is a CaseError naming it.
+CalibrationResult calibrate_result_dirs(const std::vector<std::filesystem::path>& dirs,
+                                        const std::filesystem::path& out_dir,
+                                        const CalibrationOptions& options = {});
 
 }  // namespace silo

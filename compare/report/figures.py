@@ -23,9 +23,9 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
 import fieldtools as ft  # noqa: E402
-from plotkit import (COLOURS, I_CMAP, I_LABELS, I_NORM, Figure, draw_all, i_regimes, errorbar, finite_range, fmt, footnote,  # noqa: E402
-                     missing_text, plt, save)
-from siloflow_io import NotAResultDir, Result, Side, load_result  # noqa: E402
+from plotkit import (COLOURS, I_CMAP, I_LABELS, I_NORM, SIDE_STYLE, Figure, draw_all, i_regimes, errorbar,  # noqa: E402
+                     finite_range, fmt, footnote, missing_text, plt, save)
+from siloflow_io import CALIBRATED, SIDE_SHORT, NotAResultDir, Result, Side, load_result  # noqa: E402
 
 Y_NEAR = 60.0  # the paper shows the region 0 <= y <= 60 d near the orifice
 V_LABEL = r"$|v_y|$ [$\sqrt{g d}$]"
@@ -39,6 +39,14 @@ def _absent_notes(res: Result, needed: str = "fields") -> list[str]:
             why = "; ".join(s.notes) or "not found"
             notes.append(f"{s.label}: no {needed} shown ({why})")
     return notes
+
+
+def _cal_caption(res: Result, how: str = "dotted") -> str:
+    """The caption's sentence on the calibrated continuum; empty where the result has none, so
+    such a figure's caption reads as before."""
+    if CALIBRATED not in res.sides:
+        return ""
+    return f" The continuum with the DEM-calibrated mu(I) (continuum_calibrated/): {how}."
 
 
 def _case_tag(res: Result) -> str:
@@ -127,7 +135,7 @@ def fig2(res: Result, out: Path) -> Figure | str:
     return Figure(save(fig, out / "fig2_velocity.png"), "Fig. 2 - velocity field and profiles",
                   "(a) |v_y| up to y = 60 d, the central domain |x| < D/2 between the dashed lines; "
                   "(b) |v_y|(y) at three x_R in the central domain (DEM markers with standard "
-                  "errors, continuum dashed).", notes)
+                  "errors, continuum dashed)." + _cal_caption(res, "its own map, dotted profiles"), notes)
 
 
 # ---- Fig. 3: inertial number, shear rate, dv_y/dy --------------------------------------------------
@@ -215,8 +223,8 @@ def fig3(res: Result, out: Path) -> Figure | str:
                   "Fig. 3 - inertial number, shear rate, dv_y/dy",
                   "(a) I in the paper's three colours (red I > 0.1 collisional, blue 1e-3..0.1 dense, "
                   "green I < 1e-3 quasi-static, grey undefined); (b) shear rate, log colour scale; "
-                  "(c) |dv_y/dy| against y at the three x_R, with the critical value that defines y_t.",
-                  notes)
+                  "(c) |dv_y/dy| against y at the three x_R, with the critical value that defines y_t."
+                  + _cal_caption(res, "its own maps, dotted profiles"), notes)
 
 
 # ---- Fig. 4: transition point ----------------------------------------------------------------------
@@ -257,7 +265,7 @@ def fig4(res: Result, out: Path) -> Figure | str:
     footnote(fig, notes)
     return Figure(save(fig, out / "fig4_transition_point.png"), "Fig. 4 - transition point y_t(x)",
                   "y_t(x) over the central domain |x| < D/2 (dashed lines); dotted: y_t0 on the axis "
-                  "from summary.json with its standard error band.", notes)
+                  "from summary.json with its standard error band." + _cal_caption(res), notes)
 
 
 # ---- Fig. 5: sigma_yy at y_t and at the base --------------------------------------------------------
@@ -293,10 +301,11 @@ def fig5(res: Result, out: Path) -> Figure | str:
                 drawn = True
         m, e = s.number("sigma_yy_base_mean")
         if math.isfinite(m) and math.isfinite(W) and math.isfinite(D):
+            ls = SIDE_STYLE.get(s.name, SIDE_STYLE["dem"])["ls"]
             for sign in (-1, 1):
                 xs = sorted([sign * (0.5 * D + 3), sign * (0.5 * W - 3)])
-                ax.hlines(m, *xs, color=COLOURS[3], ls="-" if s.name == "dem" else "--", lw=2)
-            ax.plot([], [], color=COLOURS[3], ls="-" if s.name == "dem" else "--", lw=2,
+                ax.hlines(m, *xs, color=COLOURS[3], ls=ls, lw=2)
+            ax.plot([], [], color=COLOURS[3], ls=ls, lw=2,
                     label=f"{s.label}: mean base {fmt(m)}" + (f" ± {fmt(e, 2)}" if math.isfinite(e) else ""))
     if not drawn:
         plt.close(fig)
@@ -314,32 +323,32 @@ def fig5(res: Result, out: Path) -> Figure | str:
                   "sigma_yy^b(x) on the base, sigma_yy at y_t(x) over the central domain and along the "
                   "row y = y_t0 across the silo; thick lines: the mean base stress over its averaging "
                   "region (3 d clear of the orifice corners and side walls). DEM markers with standard "
-                  "errors, continuum dashed.", notes)
+                  "errors, continuum dashed." + _cal_caption(res), notes)
 
 
 # ---- continuum minus DEM -----------------------------------------------------------------------------
 
-def fig_diff(res: Result, out: Path) -> Figure | str:
-    dem, con = res.dem.fields, res.continuum.fields
-    if dem is None or con is None:
-        return ("Difference maps (continuum minus DEM) not drawn: they need both sides' fields. "
-               )
-    notes = []
-    if not con.same_grid(dem):
-        notes.append("continuum fields interpolated (bilinear) onto the DEM grid")
+def _diff_sides(res: Result) -> list[Side]:
+    """The continuum sides to difference against the DEM: the continuum, and the calibrated one
+    where this result has its fields (one more row of maps)."""
+    cal = res.sides.get(CALIBRATED)
+    return [res.continuum] + ([cal] if cal is not None and cal.fields is not None else [])
+
+
+def _diff_row(fig, gs, row: int, res: Result, side: Side, notes: list[str]) -> None:
+    """One row of difference maps, side minus DEM, for v_y and pressure."""
+    dem, con = res.dem.fields, side.fields
     names = [("vy", r"$v_y$", r"[$\sqrt{g d}$]"), ("pressure", "P", r"[$\rho g d$]")]
-    aspect = dem.ny * dem.dy / max(dem.nx * dem.dx, 1e-9)
-    panel_w = min(3.4, 9.0 / aspect)
-    fig = plt.figure(figsize=(2 * panel_w + 2.6, panel_w * aspect + 1.0))
-    gs = fig.add_gridspec(1, 5, width_ratios=[1, 0.06, 0.45, 1, 0.06], wspace=0.08)
+    who = SIDE_SHORT.get(side.name, side.name)
+    tag = "" if side.name == "continuum" else f"{who}: "
     for k, (name, sym, unit) in enumerate(names):
-        ax = fig.add_subplot(gs[0, 3 * k])
-        cax = fig.add_subplot(gs[0, 3 * k + 1])
+        ax = fig.add_subplot(gs[row, 3 * k])
+        cax = fig.add_subplot(gs[row, 3 * k + 1])
         a, b = dem.get(name), con.get(name)
         if a is None or b is None:
-            missing_text(ax, f"'{name}' missing on the " + ("DEM" if a is None else "continuum") + " side")
+            missing_text(ax, f"'{name}' missing on the " + ("DEM" if a is None else who) + " side")
             cax.set_axis_off()
-            notes.append(f"{name}: missing on one side")
+            notes.append(f"{tag}{name}: missing on one side")
             continue
         if not con.same_grid(dem):
             b = ft.resample(con, b, dem)
@@ -347,21 +356,43 @@ def fig_diff(res: Result, out: Path) -> Figure | str:
         if not np.isfinite(d).any():
             missing_text(ax, f"{name}: no cell where both sides are defined")
             cax.set_axis_off()
-            notes.append(f"{name}: the difference is undefined everywhere (NaN on one side)")
+            notes.append(f"{tag}{name}: the difference is undefined everywhere (NaN on one side)")
             continue
         lim = finite_range(np.abs(d), hi_q=99.0)[1]
         im = _map(ax, dem, d, ymax=math.inf, left=k == 0, cmap="RdBu_r", vmin=-lim, vmax=lim)
         _central_domain(ax, res, label=False)
         fin = d[np.isfinite(d)]
         rms = float(np.sqrt(np.mean(fin ** 2))) if fin.size else math.nan
-        ax.set_title(f"{sym}: continuum - DEM\nRMS {fmt(rms)}, max |.| {fmt(np.max(np.abs(fin)) if fin.size else math.nan)}")
+        peak = np.max(np.abs(fin)) if fin.size else math.nan
+        ax.set_title(f"{sym}: {who} - DEM\nRMS {fmt(rms)}, max |.| {fmt(peak)}")
         fig.colorbar(im, cax=cax, label=f"$\\Delta$ {sym} {unit}")
+
+
+def fig_diff(res: Result, out: Path) -> Figure | str:
+    dem, con = res.dem.fields, res.continuum.fields
+    if dem is None or con is None:
+        return ("Difference maps (continuum minus DEM) not drawn: they need both sides' fields. "
+               )
+    notes = []
+    sides = _diff_sides(res)
+    for s in sides:
+        if not s.fields.same_grid(dem):
+            notes.append(f"{SIDE_SHORT.get(s.name, s.name)} fields interpolated (bilinear) onto the DEM grid")
+    aspect = dem.ny * dem.dy / max(dem.nx * dem.dx, 1e-9)
+    panel_w = min(3.4, 9.0 / aspect)
+    n = len(sides)
+    fig = plt.figure(figsize=(2 * panel_w + 2.6, n * panel_w * aspect + 1.0))
+    gs = fig.add_gridspec(n, 5, width_ratios=[1, 0.06, 0.45, 1, 0.06], wspace=0.08)
+    for row, s in enumerate(sides):
+        _diff_row(fig, gs, row, res, s, notes)
     fig.suptitle(f"Continuum minus DEM ({_case_tag(res)})")
     footnote(fig, notes)
+    cal = (" Second row: the continuum with the DEM-calibrated mu(I) minus DEM, on the same grid."
+           if n > 1 else "")
     return Figure(save(fig, out / "diff_vy_pressure.png"), "Difference maps - continuum minus DEM",
                   "v_y and pressure, continuum minus DEM on the DEM's coarse-graining grid (red: "
                   "continuum larger). v_y is negative downwards, so blue near the orifice means a "
-                  "faster continuum outflow.", notes)
+                  "faster continuum outflow." + cal, notes)
 
 
 FILES = ("fig2_velocity.png", "fig3_inertial_shear.png", "fig4_transition_point.png",

@@ -32,10 +32,13 @@ plt.rcParams.update({
     "figure.dpi": 100, "savefig.dpi": _dpi(), "axes.grid": False,
 })
 
-# DEM: filled markers with error bars; continuum: lines (or open markers) in the same colour.
+# DEM: filled markers with error bars; continuum: lines (or open markers) in the same colour; the
+# continuum with the DEM-calibrated mu(I) (where a result has it): dotted, with sparse crosses, so
+# it stays apart from the other continuum where the two nearly coincide.
 SIDE_STYLE = {
     "dem": {"marker": "o", "ms": 3.5, "ls": "-", "lw": 0.8},
     "continuum": {"marker": "none", "ms": 0, "ls": "--", "lw": 1.6},
+    "continuum_calibrated": {"marker": "x", "ms": 3.5, "ls": ":", "lw": 1.6, "markevery": 3},
 }
 COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 
@@ -86,16 +89,16 @@ def footnote(fig, notes: list[str]) -> None:
 
 
 def errorbar(ax, x, y, err=None, side: str = "dem", colour=None, label=None, **kw):
-    """DEM as markers with error bars, continuum as a dashed line (its error band if any)."""
+    """DEM as markers with error bars, a continuum side as a line in its style (its error band if any)."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     st = dict(SIDE_STYLE.get(side, SIDE_STYLE["dem"]))
     st.update(kw)
     e = None if err is None else np.asarray(err, float)
     if e is not None and not np.isfinite(e).any():
         e = None
-    if side == "continuum":
+    if side in SIDE_STYLE and side != "dem":  # the continuum sides are lines, not measurements
         line, = ax.plot(x, y, color=colour, ls=st["ls"], lw=st["lw"], marker=st["marker"],
-                        ms=st["ms"], label=label, mfc="white")
+                        ms=st["ms"], label=label, mfc="white", markevery=st.get("markevery"))
         if e is not None:
             ax.fill_between(x, y - e, y + e, color=line.get_color(), alpha=0.2, lw=0)
         return line

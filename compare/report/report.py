@@ -8,7 +8,10 @@ into DIR/figures and writes DIR/report.html: the case as run, the table of compa
 compare/summary.json, the figures, and a note for everything missing. For a sweep directory
 (sweep.json) it draws the figures of sweep_figures.py, and those of figures.py for one
 representative point, and writes SWEEPDIR/report.html with the points, the fits and the sweep's
-compared numbers. The PNGs are embedded (base64), the CSS is inline: the file stands alone.
+compared numbers; a sweep run with --calibrated (continuum_calibrated/ in its points) also gets the
+DEM-against-calibrated-continuum numbers, the calibration (SWEEPDIR/calibration/calibration.json)
+and the calibrated side in its tables and figures. The PNGs are embedded (base64), the CSS is
+inline: the file stands alone.
 Exit code 2 when the path is neither kind of directory.
 """
 
@@ -27,8 +30,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import figures as single_figures  # noqa: E402
 import sweep_figures  # noqa: E402
 from plotkit import Figure  # noqa: E402
-from siloflow_io import (COMPARED, SIDES, NotAResultDir, Result, Sweep, compared_rows, is_result_dir,  # noqa: E402
-                         is_sweep_dir, load_result, load_sweep, num, value_err, write_atomically)
+from siloflow_io import (ALL_SIDES, CALIBRATED, COMPARED, SIDE_LABEL, SIDES, NotAResultDir, Result,  # noqa: E402
+                         Sweep, compared_rows, is_result_dir, is_sweep_dir, load_result, load_sweep, num,
+                         value_err, write_atomically)
 
 UNITS = {
     "mass_flow_rate": "rho g^1/2 d^3/2", "y_t_axis": "d", "sigma_yy_base_mean": "rho g d",
@@ -136,40 +140,74 @@ def page(title: str, body: list[str]) -> str:
 
 # ---- compared numbers ----------------------------------------------------------------------------
 
+def _rows_table(rows: list[dict], cont: str, ratio: str, extra: dict | None = None) -> str:
+    """The compared-numbers table of compared_rows(); `cont` and `ratio` head the continuum's
+    columns, `extra` (header, {quantity name: cell}) adds a last column."""
+    body = []
+    for r in rows:
+        base = r["name"].split(" / ")[-1]
+        body.append([r["name"], MEANING.get(base, ""), UNITS.get(base, ""), fmt_pm(r["dem"], r["dem_err"]),
+                     fmt_pm(r["continuum"], r["continuum_err"]), fmt_num(r["ratio"], 3), agree_cell(r["agree"])]
+                    + ([extra["cells"].get(r["name"], "n/a")] if extra else []))
+    return table(["quantity", "meaning", "unit", "DEM ± err", cont, ratio, "agree"]
+                 + ([extra["header"]] if extra else []), body, left=3)
+
+
 def compare_table(compare: dict | None, sides: dict | None, notes: list[str], where: str) -> str:
     rows = compared_rows(compare)
     if rows:
-        body = []
-        for r in rows:
-            base = r["name"].split(" / ")[-1]
-            body.append([r["name"], MEANING.get(base, ""), UNITS.get(base, ""), fmt_pm(r["dem"], r["dem_err"]),
-                         fmt_pm(r["continuum"], r["continuum_err"]), fmt_num(r["ratio"], 3), agree_cell(r["agree"])])
-        return table(["quantity", "meaning", "unit", "DEM ± err", "continuum ± err", "ratio cont/DEM", "agree"],
-                     body, left=3)
+        return _rows_table(rows, "continuum ± err", "ratio cont/DEM")
     if isinstance(compare, dict):
         notes.append(f"{where}/compare/summary.json holds no compared quantities")
     if not sides:
         return "<p class='no'>No compared numbers: compare/summary.json is missing.</p>"
     body = []
+    cal = sides.get(CALIBRATED)  # a result with the calibrated continuum: two more columns
     for q in COMPARED + ("phi_bulk",):
         dv, de = sides["dem"].number(q)
         cv, ce = sides["continuum"].number(q)
-        ratio = cv / dv if math.isfinite(dv) and math.isfinite(cv) and dv != 0 else math.nan
-        body.append([q, MEANING.get(q, ""), UNITS.get(q, ""), fmt_pm(dv, de), fmt_pm(cv, ce), fmt_num(ratio, 3),
-                     agree_cell(None)])
-    return ("<p class='no'>compare/summary.json is missing: the numbers below come from the two "
-            "summary.json files; no agreement test was made.</p>"
-            + table(["quantity", "meaning", "unit", "DEM ± err", "continuum ± err", "ratio cont/DEM", "agree"],
-                    body, left=3))
+        row = [q, MEANING.get(q, ""), UNITS.get(q, ""), fmt_pm(dv, de), fmt_pm(cv, ce), fmt_num(_ratio(cv, dv), 3)]
+        if cal is not None:
+            kv, ke = cal.number(q)
+            row += [fmt_pm(kv, ke), fmt_num(_ratio(kv, dv), 3)]
+        body.append(row + [agree_cell(None)])
+    heads = ["quantity", "meaning", "unit", "DEM ± err", "continuum ± err", "ratio cont/DEM"]
+    if cal is not None:
+        heads += ["calibrated cont. ± err", "ratio cal./DEM"]
+    return (f"<p class='no'>compare/summary.json is missing: the numbers below come from the "
+            f"{'two' if cal is None else 'three'} summary.json files; no agreement test was made.</p>"
+            + table(heads + ["agree"], body, left=3))
+
+
+def _ratio(v: float, ref: float) -> float:
+    return v / ref if math.isfinite(ref) and math.isfinite(v) and ref != 0 else math.nan
+
+
+def calibrated_table(compare: dict | None) -> str | None:
+    """DEM against the continuum with the DEM-calibrated mu(I): compare/summary.json's "calibrated"
+    comparison, with the literature continuum's ratio beside it (did the calibration help?). None
+    when there is no such comparison, so a report without it has no such section."""
+    cal = compare.get("calibrated") if isinstance(compare, dict) else None
+    if not isinstance(cal, dict):
+        return None
+    rows = compared_rows(cal)
+    if not rows:
+        return "<p class='no'>compare/summary.json's \"calibrated\" holds no compared quantities.</p>"
+    literature = {r["name"]: fmt_num(r["ratio"], 3) for r in compared_rows(compare)}
+    crit = cal.get("agreement_criterion")
+    return (_rows_table(rows, "calibrated cont. ± err", "ratio cal./DEM",
+                        {"header": "ratio cont./DEM (literature mu(I))", "cells": literature})
+            + (f"<p class='small'>agree: {esc(crit)}</p>" if isinstance(crit, str) else ""))
 
 
 def side_details(res: Result) -> str:
     keys = [("runs", "runs"), ("n_particles", "grains"), ("phi0", "phi0"), ("phi_bulk", "phi_bulk"),
             ("converged", "converged"), ("steps", "steps"), ("wall_seconds", "wall time [s]")]
     rows = []
+    names = list(res.sides)  # DEM, continuum, and the calibrated continuum where there is one
     for key, label in keys:
         vals = []
-        for side in SIDES:
+        for side in names:
             s = res.sides[side].summary or {}
             v = s.get(key)
             if isinstance(v, (bool, int, str)) or v is None:
@@ -178,16 +216,42 @@ def side_details(res: Result) -> str:
                 vals.append(fmt_pm(*value_err(s, key)))
         if any(v != "n/a" for v in vals):
             rows.append([label] + vals)
-    for side in SIDES:
+    for side in names:
         w = (res.sides[side].summary or {}).get("warnings")
         if isinstance(w, list) and w:
-            rows.append([f"{side} warnings", "; ".join(map(str, w[:5])) + (" ..." if len(w) > 5 else ""), ""])
-    return table(["", "DEM", "continuum"], rows) if rows else "<p class='na'>no run details in the summaries</p>"
+            rows.append([f"{side} warnings", "; ".join(map(str, w[:5])) + (" ..." if len(w) > 5 else "")]
+                        + [""] * (len(names) - 1))
+    rh = _rheology_row(res)
+    if rh:
+        rows.append(rh)
+    return (table([""] + [SIDE_LABEL[n] for n in names], rows) if rows
+            else "<p class='na'>no run details in the summaries</p>")
+
+
+def _rheology_row(res: Result) -> list[str] | None:
+    """The mu(I) each continuum ran with, from the calibrated side's summary "rheology" (only
+    where there is a calibrated side: the row is the point of comparing the two)."""
+    cal = res.sides.get(CALIBRATED)
+    if cal is None:
+        return None
+    cells = []
+    for name in res.sides:
+        rh = (res.sides[name].summary or {}).get("rheology")
+        if name == "continuum" and not isinstance(rh, dict):
+            rh = (res.compare or {}).get("rheology")  # the point's comparison records the case's mu(I)
+        cells.append(rheology_text(rh) if name != "dem" else "")
+    return ["mu(I): mu_s, mu_2, I0"] + cells
+
+
+def rheology_text(rh) -> str:
+    if not isinstance(rh, dict):
+        return "n/a"
+    return ", ".join(fmt_pm(*value_err(rh, k)) for k in ("mu_s", "mu_2", "I0"))
 
 
 def presence(res: Result) -> str:
     cells = []
-    for s in SIDES:
+    for s in res.sides:
         side = res.sides[s]
         ok = side.present
         what = ("summary" if side.summary is not None else "") + (" + fields" if side.fields is not None else "")
@@ -209,8 +273,11 @@ def result_body(res: Result, figdir: Path, notes: list[str], heading_level: int 
     notes.extend(skipped)
     case = (f"<pre>{esc(res.case_text)}</pre>" if res.case_text is not None
             else "<p class='no'>case.toml is missing from the result directory.</p>")
-    return [f"<{h}>Compared numbers</{h}>", compare_table(res.compare, res.sides, notes, str(res.dir)),
-            f"<{h}>Runs</{h}>", side_details(res),
+    cal = calibrated_table(res.compare)
+    return [f"<{h}>Compared numbers</{h}>", compare_table(res.compare, res.sides, notes, str(res.dir))] + \
+           ([f"<{h}>Compared numbers: DEM against the continuum with the DEM-calibrated mu(I)</{h}>", cal]
+            if cal is not None else []) + \
+           [f"<{h}>Runs</{h}>", side_details(res),
             f"<{h}>Case as run</{h}>", f"<p class='small'>{esc(res.dir / 'case.toml')}</p>", case,
             f"<{h}>Figures</{h}>"] + [embed(f) for f in figs] + \
            [f"<p class='no'>{esc(s)}</p>" for s in skipped]
@@ -232,7 +299,11 @@ def single_report(path: Path) -> Path:
     return out
 
 
+SIDE_COLUMN = {"dem": "DEM", "continuum": "cont.", CALIBRATED: "cal."}
+
+
 def points_table(sw: Sweep) -> str:
+    sides = sw.sides  # the calibrated continuum's columns only in a sweep that has it
     rows = []
     for p in sorted(sw.points, key=lambda p: (p.orifice, p.fill_height)):
         cells = [fmt_num(p.orifice), fmt_num(p.fill_height)]
@@ -242,16 +313,23 @@ def points_table(sw: Sweep) -> str:
             rel = p.dir
         cells.append(str(rel))
         if p.result is None:
-            rows.append(cells + ["<td class='no' colspan='8'>" + esc(p.note or "missing") + "</td>"])
+            rows.append(cells + [f"<td class='no' colspan='{4 * len(sides)}'>" + esc(p.note or "missing") + "</td>"])
             continue
         for q in ("mass_flow_rate", "y_t_axis", "sigma_yy_base_mean", "sigma_yy_at_y_t_axis"):
-            for side in SIDES:
-                s = p.result.sides[side]
+            for side in sides:
+                s = p.result.side(side)
                 cells.append(fmt_pm(*s.number(q)) if s.present else "<td class='no'>missing</td>")
         rows.append(cells)
-    heads = ["D", "H", "dir"] + [f"{q} {s}" for q in ("m_f", "y_t0", "sigma_b mean", "sigma_t0")
-                                 for s in ("DEM", "cont.")]
+    heads = ["D", "H", "dir"] + [f"{q} {SIDE_COLUMN[s]}" for q in ("m_f", "y_t0", "sigma_b mean", "sigma_t0")
+                                 for s in sides]
     return table(heads, rows, left=3)
+
+
+def fit_sides(fits: dict) -> list[str]:
+    """DEM, continuum, and the calibrated continuum where any fit kind has entries for it."""
+    have = {side for kind in sweep_figures.FIT_MARKERS for side in ALL_SIDES
+            if sweep_figures.fit_side(fits, kind, side)}
+    return [s for s in ALL_SIDES if s in SIDES or s in have]
 
 
 def fits_tables(fits: dict | None, where: Path) -> str:
@@ -259,7 +337,8 @@ def fits_tables(fits: dict | None, where: Path) -> str:
         return f"<p class='no'>{esc(where / 'compare' / 'fits.json')} is missing: no fits.</p>"
     out = []
     rows = []
-    for side in SIDES:
+    sides = fit_sides(fits)
+    for side in sides:
         for e in sweep_figures.fit_side(fits, "beverloo", side):
             rows.append([side, fmt_num(sweep_figures._key_num(e, "fill_height", "H")),
                          fmt_pm(*value_err(e, "C_prime", "C", "Cprime")), fmt_pm(*value_err(e, "k")),
@@ -267,7 +346,7 @@ def fits_tables(fits: dict | None, where: Path) -> str:
     out.append("<h3>Beverloo, m_f = C' phi0 (D - k)^3/2</h3>"
                + (table(["side", "H", "C'", "k [d]", "phi0"], rows) if rows else "<p class='no'>no Beverloo fits</p>"))
     rows = []
-    for side in SIDES:
+    for side in sides:
         for e in sweep_figures.fit_side(fits, "janssen", side):
             rows.append([side, fmt_num(num(e.get("orifice", e.get("key")))),
                          fmt_pm(*value_err(e.get("base", {}), "K")), fmt_pm(*value_err(e.get("transition", {}), "K")),
@@ -276,7 +355,7 @@ def fits_tables(fits: dict | None, where: Path) -> str:
                + (table(["side", "D", "K base", "K transition", "gamma", "y_t0"], rows) if rows
                   else "<p class='no'>no Janssen fits</p>"))
     rows = []
-    for side in SIDES:
+    for side in sides:
         for e in sweep_figures.fit_side(fits, "velocity_scaling", side):
             for q in ("v_t", "v_o", "delta_v"):
                 sc = e.get(q) or {}
@@ -287,6 +366,70 @@ def fits_tables(fits: dict | None, where: Path) -> str:
                + (table(["side", "velocity", "by sqrt(g D)", "by sqrt(g y_t0)"], rows, left=2) if rows
                   else "<p class='no'>no velocity-scaling numbers</p>"))
     return "\n".join(out)
+
+
+# ---- the mu(I) calibration of a sweep --------------------------------------------------------------
+
+def _same_rheology(ran: dict, calib: dict) -> bool:
+    """Whether the mu(I) a continuum ran with is calibration.json's (to 1e-6 relative)."""
+    for k in ("mu_s", "mu_2", "I0"):
+        a, b = value_err(ran, k)[0], value_err(calib, k)[0]
+        if math.isfinite(a) and math.isfinite(b) and abs(a - b) > 1e-6 * max(abs(a), abs(b)):
+            return False
+    return True
+
+
+def _rheology_checks(sw: Sweep, notes: list[str]) -> None:
+    """Notes on calibrated continua that did not run with calibration.json's parameters (a
+    calibration redone after they ran, say): their numbers would not belong to the table shown."""
+    calib = sw.calibration
+    for p in sw.points:
+        side = p.result.sides.get(CALIBRATED) if p.result is not None else None
+        rh = (side.summary or {}).get("rheology") if side is not None else None
+        if isinstance(rh, dict) and not _same_rheology(rh, calib):
+            notes.append(f"point D = {fmt_num(p.orifice)}, H = {fmt_num(p.fill_height)}: the calibrated continuum "
+                         f"ran with mu_s, mu_2, I0 = {rheology_text(rh)}, not those of calibration/calibration.json")
+    rh = ((sw.compare or {}).get("calibrated") or {}).get("rheology")
+    if isinstance(rh, dict) and not _same_rheology(rh, calib):
+        notes.append("compare/summary.json's calibrated comparison records mu_s, mu_2, I0 = "
+                     f"{rheology_text(rh)}, not those of calibration/calibration.json")
+
+
+def calibration_section(sw: Sweep, notes: list[str]) -> list[str]:
+    """SWEEPDIR/calibration/calibration.json: the fitted mu(I) beside the case's, and the fit's
+    facts. Nothing for a sweep with neither a calibration nor a calibrated continuum."""
+    where = sw.dir / "calibration" / "calibration.json"
+    c = sw.calibration
+    if c is None:
+        if not sw.calibrated:
+            return []
+        notes.append(f"{where} is missing: the calibration the calibrated continuum used is not shown")
+        return ["<h2>mu(I) calibration</h2>", f"<p class='no'>{esc(where)} is missing.</p>"]
+    _rheology_checks(sw, notes)
+    lit = (sw.compare or {}).get("rheology")
+    lit = lit if isinstance(lit, dict) else {}
+    params = table(["parameter", f"continuum mu(I) ({lit.get('source', 'the case')})", "calibrated ± stderr"],
+                   [[k, fmt_pm(*value_err(lit, k)), fmt_pm(*value_err(c, k))] for k in ("mu_s", "mu_2", "I0")])
+    rng = c.get("I_range")
+    lo, hi = (rng + [None, None])[:2] if isinstance(rng, list) else (None, None)
+    conv = c.get("converged")
+    facts = [["model", str(c.get("model", "n/a"))],
+             ["I range of the cells used", f"{fmt_num(num(lo), 3)} .. {fmt_num(num(hi), 3)}"],
+             ["cells used", f"{c.get('cells_used', 'n/a')} of {c.get('cells_total', 'n/a')}"],
+             ["chi2 / dof", f"{fmt_num(num(c.get('chi2_per_dof')), 3)} (chi2 {fmt_num(num(c.get('chi2')), 4)}, "
+                            f"dof {c.get('dof', 'n/a')})"],
+             ["weighted", {True: "yes (1 / stderr(mu)^2)", False: "no (covariance scaled by chi2/dof)"}.get(
+                 c.get("weighted"), "n/a")],
+             ["converged", agree_cell(conv) if conv is not None else "n/a"]]
+    if conv is False and c.get("message"):
+        facts.append(["fit message", str(c["message"])])
+    source = c.get("source")
+    return (["<h2>mu(I) calibration</h2>",
+             f"<p>mu(I) = mu_s + (mu_2 - mu_s) I / (I0 + I) fitted to the DEM cells of the sweep's points "
+             f"(<code>{esc(where.relative_to(sw.dir))}</code>); the calibrated continuum runs with these "
+             "parameters (a point that did not is named under Status).</p>", params, table(["", ""], facts)]
+            + ([f"<details><summary>source (the DEM fields used)</summary><pre>{esc(source)}</pre></details>"]
+               if source else []))
 
 
 def representative(sw: Sweep):
@@ -308,13 +451,22 @@ def sweep_report(path: Path) -> Path:
             elif side.fields is None:
                 notes.append(f"point D = {fmt_num(p.orifice)}, H = {fmt_num(p.fill_height)}: "
                              f"{side.label} fields missing (no profiles for this point)")
+        if sw.calibrated and p.result is not None and CALIBRATED not in p.result.sides:
+            notes.append(f"point D = {fmt_num(p.orifice)}, H = {fmt_num(p.fill_height)}: "
+                         f"{SIDE_LABEL[CALIBRATED]} results missing (no {CALIBRATED}/)")
     figs, skipped = sweep_figures.make_sweep_figures(sw, path / "figures")
     notes.extend(skipped)
     for f in figs:
         notes.extend(f.notes)
+    cal = calibrated_table(sw.compare)
+    if sw.calibrated and cal is None:
+        notes.append(f"{path / 'compare' / 'summary.json'} has no \"calibrated\" comparison")
     body = ["<h2>Status</h2>", None,
-            "<h2>Compared numbers (sweep)</h2>", compare_table(sw.compare, None, notes, str(path)),
-            "<h2>Fits</h2>", fits_tables(sw.fits, path),
+            "<h2>Compared numbers (sweep)</h2>", compare_table(sw.compare, None, notes, str(path))]
+    if cal is not None:
+        body += ["<h2>Compared numbers (sweep): DEM against the continuum with the DEM-calibrated mu(I)</h2>", cal]
+    body += calibration_section(sw, notes)
+    body += ["<h2>Fits</h2>", fits_tables(sw.fits, path),
             "<h2>Points</h2>", points_table(sw),
             "<h2>Sweep figures</h2>"] + [embed(f) for f in figs] + [f"<p class='no'>{esc(s)}</p>" for s in skipped]
     rep = representative(sw)
@@ -338,6 +490,11 @@ def sweep_report(path: Path) -> Path:
         body += ["<h3>sweep.json (besides the points)</h3>", f"<pre>{esc(extra)}</pre>"]
     body[1] = notes_box(notes)
     head = [f"<p>Sweep directory <code>{esc(path.resolve())}</code>, {len(sw.points)} points.</p>"]
+    if sw.calibrated:
+        head.append("<p>Besides the continuum with the case's mu(I), this sweep has the continuum with the "
+                    "mu(I) calibrated from its DEM fields (<code>continuum_calibrated/</code> in each point, "
+                    "<code>calibration/</code>): its own compared numbers, fits, table columns (cal.) and "
+                    "figure curves (dotted).</p>")
     out = path / "report.html"
     write_atomically(out, page(f"siloflow sweep report: {path.resolve().name}", head + body).encode("utf-8"))
     return out

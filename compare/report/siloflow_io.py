@@ -25,8 +25,18 @@ from typing import Any
 
 import numpy as np
 
-SIDES = ("dem", "continuum")
-SIDE_LABEL = {"dem": "DEM", "continuum": "continuum"}
+SIDES = ("dem", "continuum")  # always loaded; a missing one is reported as missing
+# The continuum solved with the mu(I) calibrated from the DEM fields (`siloflow sweep --calibrated`):
+# loaded only where its directory exists, so results without it read (and render) as before.
+CALIBRATED = "continuum_calibrated"
+OPTIONAL_SIDES = (CALIBRATED,)
+ALL_SIDES = SIDES + OPTIONAL_SIDES
+SIDE_LABEL = {"dem": "DEM", "continuum": "continuum", CALIBRATED: "continuum (DEM-calibrated mu(I))"}
+# For legends and table headers, where the full label does not fit.
+SIDE_SHORT = {"dem": "DEM", "continuum": "continuum", CALIBRATED: "calibrated continuum"}
+# Keys of a compare/summary.json that are not compared quantities of its top level: the
+# calibrated comparison (a whole comparison of its own) and the rheology note.
+NOT_COMPARED = ("calibrated", "rheology")
 COMPARED = ("mass_flow_rate", "y_t_axis", "sigma_yy_base_mean", "sigma_yy_at_y_t_axis")
 SWEEP_COMPARED = ("C_prime", "k", "K_base", "K_transition")
 
@@ -264,6 +274,10 @@ class Result:
     def field_sides(self) -> list[Side]:
         return [s for s in self.sides.values() if s.fields is not None]
 
+    def side(self, name: str) -> Side:
+        """The side `name`, an absent one (present False) when this result has none."""
+        return self.sides.get(name) or Side(name)
+
 
 def _parse_toml(text: str) -> dict:
     try:
@@ -277,6 +291,7 @@ def _parse_toml(text: str) -> dict:
 
 
 def is_result_dir(path: Path) -> bool:
+    # Only the two base sides mark a result: a calibrated continuum is an addition, never required.
     path = Path(path)
     markers = ["case.toml"] + [f"{s}/{f}" for s in SIDES for f in ("summary.json", "fields.h5")]
     return path.is_dir() and any((path / m).exists() for m in markers)
@@ -314,6 +329,9 @@ def load_result(dirpath: Path, with_fields: bool = True) -> Result:
     else:
         notes.append(f"{dirpath / 'case.toml'} is missing")
     sides = {s: load_side(dirpath, s, with_fields) for s in SIDES}
+    for s in OPTIONAL_SIDES:
+        if (dirpath / s).is_dir():
+            sides[s] = load_side(dirpath, s, with_fields)
     compare = read_json(dirpath / "compare" / "summary.json", notes)
     # The case: from a summary (the case as run, as json), else the toml, else a fields file.
     case: dict = {}
@@ -350,6 +368,17 @@ class Sweep:
     compare: dict | None
     spec: dict
     notes: list[str] = field(default_factory=list)
+    calibration: dict | None = None  # SWEEPDIR/calibration/calibration.json, when there is one
+
+    @property
+    def sides(self) -> list[str]:
+        """The base sides, and an optional side where any point has it (in ALL_SIDES order)."""
+        have = {n for p in self.points if p.result is not None for n in p.result.sides}
+        return [s for s in ALL_SIDES if s in SIDES or s in have]
+
+    @property
+    def calibrated(self) -> bool:
+        return CALIBRATED in self.sides
 
 
 def is_sweep_dir(path: Path) -> bool:
@@ -384,9 +413,21 @@ def load_sweep(dirpath: Path, with_fields: bool = True) -> Sweep:
         notes.append(f"{dirpath / 'sweep.json'} lists no points")
     fits = read_json(dirpath / "compare" / "fits.json", notes)
     compare = read_json(dirpath / "compare" / "summary.json", notes)
+    calibration = load_calibration(dirpath, notes)
     return Sweep(dirpath, points, fits if isinstance(fits, dict) else None,
                  compare if isinstance(compare, dict) else None,
-                 spec if isinstance(spec, dict) else {"points": raw}, notes)
+                 spec if isinstance(spec, dict) else {"points": raw}, notes,
+                 calibration if isinstance(calibration, dict) else None)
+
+
+def load_calibration(dirpath: Path, notes: list[str]) -> dict | None:
+    """DIR/calibration/calibration.json; its absence is no note (most results are not calibrated),
+    an unreadable file is."""
+    path = Path(dirpath) / "calibration" / "calibration.json"
+    if not path.exists():
+        return None
+    data = read_json(path, notes)
+    return data if isinstance(data, dict) else None
 
 
 # ---- compared numbers ---------------------------------------------------------------------------
@@ -394,12 +435,13 @@ def load_sweep(dirpath: Path, with_fields: bool = True) -> Sweep:
 def compared_rows(compare: dict | None, prefix: str = "") -> list[dict]:
     """Flattens compare/summary.json into rows {name, dem, dem_err, continuum, continuum_err,
     ratio, agree}. A quantity is any object with a "dem" or "continuum" member; other objects are
-    searched one level deeper (e.g. per fill height), their keys joined to the name."""
+    searched one level deeper (e.g. per fill height), their keys joined to the name. The keys of
+    NOT_COMPARED are skipped (the calibrated comparison has its own table: compared_rows of it)."""
     rows: list[dict] = []
     if not isinstance(compare, dict):
         return rows
     for key, q in compare.items():
-        if not isinstance(q, dict):
+        if not isinstance(q, dict) or (not prefix and key in NOT_COMPARED):
             continue
         name = f"{prefix}{key}"
         if "dem" in q or "continuum" in q:

@@ -1,11 +1,13 @@
 #!/usr/bin/python3
-"""Figures of a siloflow sweep: the paper's Figs. 6-11, DEM and continuum together.
+"""Figures of a siloflow sweep: the paper's Figs. 6-11, DEM and continuum together (and the
+continuum with the DEM-calibrated mu(I), where the sweep was run with --calibrated).
 
     sweep_figures.py SWEEPDIR [--out FIGDIR]      (default FIGDIR = SWEEPDIR/figures)
 
 Reads SWEEPDIR/sweep.json (the points: orifice, fill_height, dir), each point's summaries and
 fields.h5 profiles, and SWEEPDIR/compare/fits.json (the Beverloo, Janssen and velocity-scaling
-fits; curves are drawn only from there). Writes
+fits; curves are drawn only from there; a point's continuum_calibrated/ and the fits' continuum_calibrated
+entries are drawn as a third side, dotted, where present). Writes
   fig6_janssen.png          y_t(x) for each H; sigma_yy^b at three x, sigma_yy^t0, mean base vs H + Janssen fits
   fig7_mf_vs_stress.png     m_f against sigma_yy^t0 and the mean base stress
   fig8_beverloo.png         m_f against D for each H + Beverloo fits, insets C'(H), k(H); y_t(x) for each D
@@ -30,12 +32,31 @@ import numpy as np  # noqa: E402
 
 import fieldtools as ft  # noqa: E402
 from plotkit import Figure, draw_all, fmt, footnote, missing_text, plt, save  # noqa: E402
-from siloflow_io import SIDE_LABEL, SIDES, NotAResultDir, Sweep, load_sweep, num, value_err  # noqa: E402
+from siloflow_io import (CALIBRATED, SIDE_LABEL, SIDE_SHORT, NotAResultDir, Sweep, load_sweep, num,  # noqa: E402
+                         value_err)
 
 S_LABEL = r"$\sigma_{yy}$ [$\rho g d$]"
 MF_LABEL = r"$m_f$ [$\rho g^{1/2} d^{3/2}$]"
-LS = {"dem": "-", "continuum": "--"}
-MFC = {"dem": None, "continuum": "white"}
+# DEM solid and filled, continuum dashed and open; the continuum with the DEM-calibrated mu(I)
+# (a sweep run with --calibrated) dotted with hollow markers of other shapes, so that it stays
+# distinguishable from the other continuum where the two lie on top of each other.
+LS = {"dem": "-", "continuum": "--", CALIBRATED: ":"}
+MFC = {"dem": None, "continuum": "white", CALIBRATED: "none"}
+PROFILE_MARKER = {"dem": "o", "continuum": None, CALIBRATED: "x"}  # on the y_t(x), v(x) profiles
+OTHER_SHAPE = {"o": "D", "s": "P", "^": "v", "*": "X"}
+
+
+def marker(side: str, shape: str) -> str:
+    """The marker for a point of `side` where DEM and continuum use `shape`."""
+    return OTHER_SHAPE.get(shape, shape) if side == CALIBRATED else shape
+
+
+def cal_caption(data) -> str:
+    """The captions' sentence on the calibrated continuum; empty for a sweep without it."""
+    if CALIBRATED not in data:
+        return ""
+    return (" Dotted, hollow markers of other shapes (crosses on profiles): the continuum with the mu(I) "
+            "calibrated from the sweep's DEM fields (continuum_calibrated/; its fits from compare/fits.json).")
 
 
 def _eb(ax, x, y, xerr=None, yerr=None, **kw):
@@ -54,7 +75,7 @@ def point_data(pt, side: str) -> dict | None:
     """Numbers and profiles of one sweep point on one side; None when the side is missing."""
     if pt.result is None:
         return None
-    s = pt.result.sides[side]
+    s = pt.result.side(side)
     if not s.present:
         return None
     d = {"D": pt.orifice if math.isfinite(pt.orifice) else pt.result.orifice,
@@ -69,7 +90,9 @@ def point_data(pt, side: str) -> dict | None:
 
 
 def gather(sw: Sweep) -> dict[str, list[dict]]:
-    return {side: [d for d in (point_data(p, side) for p in sw.points) if d is not None] for side in SIDES}
+    """side -> its points' data, for DEM, continuum and (where the sweep has it) the calibrated
+    continuum; the figures draw the sides of these keys."""
+    return {side: [d for d in (point_data(p, side) for p in sw.points) if d is not None] for side in sw.sides}
 
 
 def choose(data: dict[str, list[dict]], by: str, other: str, prefer: float) -> float | None:
@@ -152,9 +175,9 @@ def _profiles_panel(ax, arm, by, key, label_fmt="{}"):
             if t is None or key not in t:
                 continue
             y = np.asarray(t[key], float)
-            ax.plot(t["x"], y, color=cmap[d[by]], ls=LS[side], marker="o" if side == "dem" else None,
+            ax.plot(t["x"], y, color=cmap[d[by]], ls=LS[side], marker=PROFILE_MARKER[side],
                     ms=3, lw=1.0 if side == "dem" else 1.5,
-                    label=f"{SIDE_LABEL[side]} {label_fmt.format(fmt(d[by]))}")
+                    label=f"{SIDE_SHORT[side]} {label_fmt.format(fmt(d[by]))}")
             drawn = True
     ax.set_xlabel("x / d")
     return drawn
@@ -187,7 +210,8 @@ def fig6(sw: Sweep, data, out: Path) -> Figure | str:
     if D is None or max(len({d["H"] for d in r}) for r in arm.values()) < 2:
         return "Fig. 6 (Janssen) not drawn: the sweep has no orifice with two or more fill heights."
     notes = []
-    fig, axes = plt.subplots(1, 3, figsize=(16, 5))
+    sides = list(arm)  # one stress panel per side: (b) DEM, (c) continuum, (d) the calibrated one
+    fig, axes = plt.subplots(1, 1 + len(sides), figsize=(16 / 3 * (1 + len(sides)), 5))
     if not _profiles_panel(axes[0], arm, by="H", key="y_t", label_fmt="H = {}"):
         missing_text(axes[0], "no y_t(x) profiles")
     else:
@@ -195,7 +219,7 @@ def fig6(sw: Sweep, data, out: Path) -> Figure | str:
         axes[0].set_title(f"(a) transition point $y_t(x)$ for each H (D = {fmt(D)})")
         axes[0].legend(fontsize=7, ncol=2)
         axes[0].set_ylim(bottom=0)
-    for ax, side, tag in ((axes[1], "dem", "b"), (axes[2], "continuum", "c")):
+    for ax, side, tag in zip(axes[1:], sides, "bcd"):
         rows = arm[side]
         if len(rows) < 1:
             missing_text(ax, f"{SIDE_LABEL[side]}: no results in the sweep")
@@ -238,15 +262,16 @@ def fig6(sw: Sweep, data, out: Path) -> Figure | str:
         ax.set_xlim(0, 1.08 * np.nanmax(H))
         ax.set_ylim(bottom=0)
         ax.legend(fontsize=7)
-        ax.set_title(f"({tag}) {SIDE_LABEL[side]}: normal stress against fill height (D = {fmt(D)})\n"
+        ax.set_title(f"({tag}) {SIDE_SHORT[side]}: normal stress against fill height (D = {fmt(D)})\n"
                      f"x_c = {fmt(xc)} the orifice corner; $\\sigma^b$ averaged over ±x", fontsize=9)
     fig.suptitle("Paper Fig. 6: transition point and Janssen fits against fill height", y=1.02)
     footnote(fig, notes)
     return Figure(save(fig, out / "fig6_janssen.png"), "Fig. 6 - y_t(x) for each H and Janssen fits",
                   "(a) y_t(x) in the central domain for each fill height (DEM solid with markers, "
-                  "continuum dashed); (b, c) base stress at three distances from the orifice corner, "
-                  "the stress at y_t0 and the mean base stress against H, with the Janssen fits of "
-                  "compare/fits.json (depth H at the base, H - y_t0 at the transition point).", notes)
+                  f"continuum dashed); ({', '.join('bcd'[:len(sides)])}) base stress at three distances "
+                  "from the orifice corner, the stress at y_t0 and the mean base stress against H, with "
+                  "the Janssen fits of compare/fits.json (depth H at the base, H - y_t0 at the "
+                  "transition point)." + cal_caption(arm), notes)
 
 
 # ---- Fig. 7: m_f against stress ------------------------------------------------------------------
@@ -264,8 +289,8 @@ def fig7(sw: Sweep, data, out: Path) -> Figure | str:
         m, me = col(rows, "mass_flow_rate"), col(rows, "mass_flow_rate", 1)
         for key, mk, c, lab in (("sigma_yy_at_y_t_axis", "o", "k", r"$\sigma^{t0}_{yy}$"),
                                 ("sigma_yy_base_mean", "s", "C3", "mean base")):
-            _eb(ax, col(rows, key), m, xerr=col(rows, key, 1), yerr=me, marker=mk, ms=6, color=c,
-                        mfc=MFC[side], ls=LS[side], lw=1, capsize=2, label=f"{SIDE_LABEL[side]}: against {lab}")
+            _eb(ax, col(rows, key), m, xerr=col(rows, key, 1), yerr=me, marker=marker(side, mk), ms=6, color=c,
+                        mfc=MFC[side], ls=LS[side], lw=1, capsize=2, label=f"{SIDE_SHORT[side]}: against {lab}")
     ax.set_xlabel(S_LABEL)
     ax.set_ylabel(MF_LABEL)
     ax.set_xlim(left=0)
@@ -274,7 +299,7 @@ def fig7(sw: Sweep, data, out: Path) -> Figure | str:
     footnote(fig, notes)
     return Figure(save(fig, out / "fig7_mf_vs_stress.png"), "Fig. 7 - mass flow rate against normal stress",
                   "m_f against the stress at y_t0 and against the mean base stress over the fill-height "
-                  "sweep (filled DEM, open continuum).", notes)
+                  "sweep (filled DEM, open continuum)." + cal_caption(arm), notes)
 
 
 # ---- Fig. 8: Beverloo, y_t(x) for each D ------------------------------------------------------------
@@ -298,8 +323,8 @@ def fig8(sw: Sweep, data, out: Path) -> Figure | str:
             if not g:
                 continue
             _eb(ax, col(g, "D"), col(g, "mass_flow_rate"), yerr=col(g, "mass_flow_rate", 1), ls="none",
-                        marker="o", ms=6, mfc=MFC[side], color=cmap[H], capsize=2,
-                        label=f"{SIDE_LABEL[side]} H = {fmt(H)}")
+                        marker=marker(side, "o"), ms=6, mfc=MFC[side], color=cmap[H], capsize=2,
+                        label=f"{SIDE_SHORT[side]} H = {fmt(H)}")
             e = fits.get(H)
             if e is not None:
                 C, _ = value_err(e, "C_prime", "C", "Cprime")
@@ -316,13 +341,13 @@ def fig8(sw: Sweep, data, out: Path) -> Figure | str:
     for k_in, (name, names, label) in enumerate((("C'", ("C_prime", "C", "Cprime"), "$C'$"), ("k", ("k",), "$k$ / d"))):
         ins = ax.inset_axes([0.62, 0.08 + 0.3 * k_in, 0.34, 0.24])
         any_pt = False
-        for side in SIDES:
+        for side in data:
             es = fit_side(sw.fits, "beverloo", side)
             pts = sorted((_key_num(e, "fill_height", "H"), *value_err(e, *names)) for e in es)
             pts = [p for p in pts if math.isfinite(p[0]) and math.isfinite(p[1])]
             if pts:
                 a = np.array(pts)
-                _eb(ins, a[:, 0], a[:, 1], yerr=a[:, 2], marker="o", ms=4, mfc=MFC[side], color="k",
+                _eb(ins, a[:, 0], a[:, 1], yerr=a[:, 2], marker=marker(side, "o"), ms=4, mfc=MFC[side], color="k",
                              ls=LS[side], lw=0.8, capsize=1.5)
                 any_pt = True
         ins.set_ylabel(label, fontsize=7)
@@ -344,7 +369,7 @@ def fig8(sw: Sweep, data, out: Path) -> Figure | str:
     return Figure(save(fig, out / "fig8_beverloo.png"), "Fig. 8 - Beverloo fits; y_t(x) for each D",
                   "(a) m_f against D for each fill height with the Beverloo fits of compare/fits.json "
                   "(filled DEM and solid lines, open continuum and dashed), insets: C'(H) and k(H); "
-                  "(b) y_t(x) in the central domain for each orifice size.", notes)
+                  "(b) y_t(x) in the central domain for each orifice size." + cal_caption(data), notes)
 
 
 # ---- Fig. 9: against D -------------------------------------------------------------------------------
@@ -361,12 +386,15 @@ def fig9(sw: Sweep, data, out: Path) -> Figure | str:
         if not rows:
             continue
         D = col(rows, "D")
-        _eb(ax, D, col(rows, "sigma_yy_at_y_t_axis"), yerr=col(rows, "sigma_yy_at_y_t_axis", 1), marker="o",
-                    color="k", mfc=MFC[side], ls=LS[side], capsize=2, label=f"{SIDE_LABEL[side]} " + r"$\sigma^{t0}_{yy}$")
-        _eb(ax, D, col(rows, "sigma_yy_base_mean"), yerr=col(rows, "sigma_yy_base_mean", 1), marker="s",
-                    color="C3", mfc=MFC[side], ls=LS[side], capsize=2, label=f"{SIDE_LABEL[side]} mean base")
-        _eb(ax2, D, col(rows, "mass_flow_rate"), yerr=col(rows, "mass_flow_rate", 1), marker="^",
-                     color="C0", mfc=MFC[side], ls=LS[side], capsize=2, label=f"{SIDE_LABEL[side]} $m_f$")
+        _eb(ax, D, col(rows, "sigma_yy_at_y_t_axis"), yerr=col(rows, "sigma_yy_at_y_t_axis", 1),
+            marker=marker(side, "o"), color="k", mfc=MFC[side], ls=LS[side], capsize=2,
+            label=f"{SIDE_SHORT[side]} " + r"$\sigma^{t0}_{yy}$")
+        _eb(ax, D, col(rows, "sigma_yy_base_mean"), yerr=col(rows, "sigma_yy_base_mean", 1),
+            marker=marker(side, "s"), color="C3", mfc=MFC[side], ls=LS[side], capsize=2,
+            label=f"{SIDE_SHORT[side]} mean base")
+        _eb(ax2, D, col(rows, "mass_flow_rate"), yerr=col(rows, "mass_flow_rate", 1),
+            marker=marker(side, "^"), color="C0", mfc=MFC[side], ls=LS[side], capsize=2,
+            label=f"{SIDE_SHORT[side]} $m_f$")
     ax.set_xlabel("D / d")
     ax.set_ylabel(S_LABEL)
     ax2.set_ylabel(MF_LABEL, color="C0")
@@ -379,7 +407,7 @@ def fig9(sw: Sweep, data, out: Path) -> Figure | str:
     footnote(fig, notes)
     return Figure(save(fig, out / "fig9_vs_orifice.png"), "Fig. 9 - flow rate and stresses against D",
                   "m_f (right axis), the stress at y_t0 and the mean base stress (left axis) against the "
-                  "orifice size at one fill height.", notes)
+                  "orifice size at one fill height." + cal_caption(arm), notes)
 
 
 # ---- Figs. 10, 11: velocity scaling --------------------------------------------------------------------
@@ -389,8 +417,14 @@ def _collapse_note(sw, side, quantity, scale) -> str:
         q = e.get(quantity, {})
         v = num((q.get(scale) or {}).get("mean_relative_spread")) if isinstance(q, dict) else math.nan
         if math.isfinite(v):
-            return f"{SIDE_LABEL[side]} spread {v:.3g}"
+            return f"{SIDE_SHORT[side]} spread {v:.3g}"
     return ""
+
+
+def _spread_text(parts: list[str]) -> str:
+    """The collapse numbers of the sides, two to a line (three in one line overrun the panel)."""
+    parts = [p for p in parts if p]
+    return ",\n".join(", ".join(parts[k:k + 2]) for k in range(0, len(parts), 2))
 
 
 def _scaled(d, key):
@@ -418,8 +452,8 @@ def _velocity_panels(sw, axes, arm, quantities, letters):
                     if not (math.isfinite(s) and s > 0):
                         continue
                     ax.plot(d["transition"]["x"], v / s, color=cmap[d["D"]], ls=LS[side],
-                            marker="o" if side == "dem" else None, ms=3,
-                            label=f"{SIDE_LABEL[side]} D = {fmt(d['D'])}")
+                            marker=PROFILE_MARKER[side], ms=3,
+                            label=f"{SIDE_SHORT[side]} D = {fmt(d['D'])}")
                     drawn = True
             if not drawn:
                 missing_text(ax, f"no {qname} profiles")
@@ -428,7 +462,7 @@ def _velocity_panels(sw, axes, arm, quantities, letters):
             ax.set_ylabel(qsym + ssym + unit)
             ax.set_xlabel("x / d")
             ax.set_ylim(bottom=0)
-            spread = ", ".join(n for n in (_collapse_note(sw, s, qkey, skey) for s in SIDES) if n) if scale else ""
+            spread = _spread_text([_collapse_note(sw, s, qkey, skey) for s in arm]) if scale else ""
             ax.set_title(f"({letters[r][c]}) {qname}" + (f" scaled by {ssym}" if scale else "")
                          + (f"\ncollapse: {spread}" if spread else ""), fontsize=9)
             if c == 0:
@@ -467,7 +501,7 @@ def fig10(sw: Sweep, data, out: Path) -> Figure | str:
                   "|v_y| at y_t(x) (a-c) and at the outlet row (d-f) across the central domain for each "
                   "orifice size, unscaled, divided by sqrt(g D) and by sqrt(g y_t0) (each point's own "
                   "y_t0). Collapse: the mean relative spread between the curves from compare/fits.json "
-                  "(0 = perfect).", [])
+                  "(0 = perfect)." + cal_caption(arm), [])
 
 
 def fig11(sw: Sweep, data, out: Path) -> Figure | str:
@@ -481,7 +515,7 @@ def fig11(sw: Sweep, data, out: Path) -> Figure | str:
     fig.tight_layout()
     return Figure(save(fig, out / "fig11_delta_v_scaling.png"), "Fig. 11 - relative velocity scaling",
                   "Delta v = |v^o| - |v^t| across the central domain, unscaled, divided by sqrt(g D) and "
-                  "by sqrt(g y_t0). The paper finds the collapse with sqrt(g y_t).", [])
+                  "by sqrt(g y_t0). The paper finds the collapse with sqrt(g y_t)." + cal_caption(arm), [])
 
 
 FILES = ("fig6_janssen.png", "fig7_mf_vs_stress.png", "fig8_beverloo.png", "fig9_vs_orifice.png",

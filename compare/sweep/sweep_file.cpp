@@ -109,9 +109,13 @@ SweepSpec parse_sweep(const std::string& toml_text, const std::filesystem::path&
       auto v = node.value_exact<bool>();
       if (!v) throw CaseError(origin, full, "expected a boolean, got " + node_kind(node));
       s.continuum = *v;
+    } else if (key == "calibrated") {
+      auto v = node.value_exact<bool>();
+      if (!v) throw CaseError(origin, full, "expected a boolean, got " + node_kind(node));
+      s.calibrated = *v;
     } else {
       throw CaseError(origin, full, "unknown key in section [sweep] (allowed: base, orifice, "
-                                    "fill_height, set, continuum)");
+                                    "fill_height, set, continuum, calibrated)");
     }
   }
   if (!have_base) throw CaseError(origin, "sweep.base", "missing: the base case file is required");

@@ -6,6 +6,8 @@
 //   fill_height = [50, 100]      # H [d]; optional (default: the base case's H)
 //   set = ["dem.runs=5"]         # optional "section.key=value" overrides for every point
 //   continuum = true             # optional: run the continuum side too (default true)
+//   calibrated = false           # optional: also the continuum with the mu(I) calibrated from the
+//                                # sweep's pooled DEM fields (default false; `sweep --calibrated`)
 //
 // The points are the product of the two lists. Validation is as strict as for case files: an
 // unknown key, a wrong type, an empty list, a repeated value or a point whose case is invalid is a
@@ -33,6 +35,7 @@ struct SweepSpec {
   std::vector<double> orifice, fill_height;  // as listed (one value each if not listed: the base's)
   std::vector<std::string> set;        // overrides applied to every point
   bool continuum = true;
+  bool calibrated = false;
   std::vector<SweepPoint> points;      // fill height major, orifice minor, in the listed order
 };
 

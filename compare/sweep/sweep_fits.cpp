@@ -20,7 +20,7 @@ namespace silo {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-const char* const kSides[] = {"dem", "continuum"};
+const char* const kSides[] = {"dem", "continuum", "continuum_calibrated"};
 
 double number(const nlohmann::json& j, const std::string& key) {
   if (!j.is_object() || !j.contains(key) || !j[key].is_number()) return kNaN;
@@ -34,8 +34,9 @@ nlohmann::json value_err(const FitParameter& p) {
 }
 const nlohmann::json kNullValue = {{"value", nullptr}, {"stderr", nullptr}};
 
-const SweepSide& side_of(const SweepPointResult& p, const std::string& side) {
-  return side == "dem" ? p.dem : p.continuum;
+template <class Point>  // SweepPointResult, const or not
+auto& side_of(Point& p, const std::string& side) {
+  return side == "dem" ? p.dem : side == "continuum" ? p.continuum : p.continuum_calibrated;
 }
 
 void column(const std::vector<NamedTable>& tables, const std::string& table, const std::string& name,
@@ -309,7 +310,7 @@ SweepPointResult load_sweep_point(const std::filesystem::path& point_dir, double
   p.width = width;
   p.wall_friction = wall_friction;
   for (const char* name : kSides) {
-    SweepSide& s = std::string(name) == "dem" ? p.dem : p.continuum;
+    SweepSide& s = side_of(p, name);
     const auto summary = point_dir / name / "summary.json";
     if (!std::filesystem::exists(summary)) continue;
     std::ifstream in(summary);
@@ -384,16 +385,16 @@ nlohmann::json compare_param(const nlohmann::json& dem, const nlohmann::json& co
 
 }  // namespace
 
-nlohmann::json sweep_comparison(const nlohmann::json& fits) {
+nlohmann::json sweep_comparison(const nlohmann::json& fits, const std::string& continuum_side) {
   nlohmann::json out;
   out["agreement_criterion"] =
       "|continuum - DEM| <= 2 sqrt(stderr_DEM^2 + stderr_continuum^2), the fits' standard errors";
-  auto side_list = [&](const char* kind, const char* side) -> nlohmann::json {
+  auto side_list = [&](const char* kind, const std::string& side) -> nlohmann::json {
     if (!fits.contains(kind) || !fits[kind].contains(side)) return nlohmann::json::array();
     return fits[kind][side];
   };
   // Beverloo: per fill height, then the representative one.
-  const auto bd = side_list("beverloo", "dem"), bc = side_list("beverloo", "continuum");
+  const auto bd = side_list("beverloo", "dem"), bc = side_list("beverloo", continuum_side);
   double best_h = kNaN;
   std::size_t most = 0;
   for (const auto& e : bd) {
@@ -417,7 +418,7 @@ nlohmann::json sweep_comparison(const nlohmann::json& fits) {
     out["k"]["fill_height"] = best_h;
   }
   // Janssen: per orifice, then the representative one.
-  const auto jd = side_list("janssen", "dem"), jc = side_list("janssen", "continuum");
+  const auto jd = side_list("janssen", "dem"), jc = side_list("janssen", continuum_side);
   double best_d = kNaN;
   most = 0;
   for (const auto& e : jd) {

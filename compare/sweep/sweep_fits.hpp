@@ -32,22 +32,25 @@ struct SweepPointResult {
   double width = 0, wall_friction = 0;  // W [d] and mu_w of the point's case
   std::string dir;                      // relative to the sweep directory
   SweepSide dem, continuum;
+  SweepSide continuum_calibrated;  // `sweep --calibrated`: the continuum with the DEM-calibrated mu(I)
 };
 
-// Reads DIR/dem and DIR/continuum (summary.json, fields.h5 profiles); a missing side is
-// left not present. `critical_gradient` is the case's transition criterion.
+// Reads DIR/dem, DIR/continuum and DIR/continuum_calibrated (summary.json, fields.h5 profiles);
+// a missing side is left not present. `critical_gradient` is the case's transition criterion.
 SweepPointResult load_sweep_point(const std::filesystem::path& point_dir, double orifice,
                                   double fill_height, double width, double wall_friction,
                                   double critical_gradient);
 
-// fits.json: {"beverloo": {dem: [...], continuum: [...]}, "janssen": {...}, "velocity_scaling":
-// {...}, "definitions": {...}}; a side with no present point is left out.
+// fits.json: {"beverloo": {dem: [...], continuum: [...], continuum_calibrated: [...]}, "janssen":
+// {...}, "velocity_scaling": {...}, "definitions": {...}}; a side with no present point is left out.
 nlohmann::json sweep_fits(const std::vector<SweepPointResult>& points);
 
 // compare/summary.json of a sweep from its fits: C_prime and k at the fill height with the most
 // orifices fitted on both sides (ties: nearest H = 250), K_base and K_transition at the orifice
 // with the most fill heights (ties: nearest D = 14), each as compare_quantity; and the same per
-// fill height / orifice under C_prime_by_fill_height, ..., K_transition_by_orifice.
-nlohmann::json sweep_comparison(const nlohmann::json& fits);
+// fill height / orifice under C_prime_by_fill_height, ..., K_transition_by_orifice. The
+// continuum side compared is `continuum_side` ("continuum" or "continuum_calibrated"); each
+// quantity's "continuum" member is that side.
+nlohmann::json sweep_comparison(const nlohmann::json& fits, const std::string& continuum_side = "continuum");
 
 }  // namespace silo

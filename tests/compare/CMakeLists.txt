@@ -18,5 +18,5 @@ siloflow_add_test(test_compare_calibration SOURCES test_calibration.cpp LABELS u
                   LIBS silo::compare TIMEOUT 60)
 # A tiny sweep through the program: points, fits, restart, report.
 siloflow_add_test(test_compare_sweep_run SOURCES test_sweep_run.cpp LABELS case
-                  LIBS nlohmann_json::nlohmann_json TIMEOUT 120)
+                  LIBS silo::compare TIMEOUT 180)
 add_dependencies(test_compare_sweep_run siloflow)

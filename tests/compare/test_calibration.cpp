@@ -15,60 +15,13 @@
 #include "compare/case/case_file.hpp"
 #include "compare/fields/derived_fields.hpp"
 #include "compare/fields/field_io.hpp"
+#include "synthetic_mu_of_I.hpp"
 
 namespace silo {
 namespace {
 
 namespace fs = std::filesystem;
-
-constexpr double kMuS = 0.35, kMu2 = 0.65, kI0 = 0.3, kNoise = 0.005;
-
-Field field(const FieldGrid& g, double v = 0) { return Field{"", "", std::vector<double>(g.size(), v), {}}; }
-
-// W = 40, H = 50, cells of 1 d. v_y = -c x^2 / 2 gives gammadot = c |x| exactly (central
-// differences are exact for quadratics); P = 1 + 0.8 (H - y); sigma_xx = sigma_yy = P, so
-// |dev sigma| = |sigma_xy| and sigma_xy = mu P with mu = mu(I) + noise. The top five rows are
-// dilute (phi = 0.1) and the wall columns carry mu = 5: both must be left out.
-FieldSet synthetic_fields() {
-  FieldSet fs;
-  fs.grid = FieldGrid{40, 50, -20, 0, 1, 1};
-  const FieldGrid& g = fs.grid;
-  const double c = 0.1;
-  fs.fields["vx"] = field(g);
-  fs.fields["vy"] = field(g);
-  fs.fields["sigma_xx"] = field(g);
-  fs.fields["sigma_yy"] = field(g);
-  fs.fields["sigma_xy"] = field(g);
-  fs.fields["phi"] = field(g, 0.8);
-  for (std::size_t j = 0; j < g.ny; ++j)
-    for (std::size_t i = 0; i < g.nx; ++i) {
-      const std::size_t k = g.index(i, j);
-      const double x = g.x_centre(i), y = g.y_centre(j), P = 1 + 0.8 * (50 - y);
-      fs.fields["vy"].value[k] = -0.5 * c * x * x;
-      fs.fields["sigma_xx"].value[k] = P;
-      fs.fields["sigma_yy"].value[k] = P;
-      if (j >= 45) fs.fields["phi"].value[k] = 0.1;
-    }
-  FieldSet derived = fs;
-  add_derived_fields(derived);
-  const auto& I = derived.at("inertial_number").value;
-  std::mt19937 rng(7);
-  std::normal_distribution<double> noise(0, kNoise);
-  Field& sxy = fs.fields["sigma_xy"];
-  sxy.stderr_value.assign(g.size(), 0);
-  fs.fields["sigma_xx"].stderr_value.assign(g.size(), 0);
-  fs.fields["sigma_yy"].stderr_value.assign(g.size(), 0);
-  for (std::size_t j = 0; j < g.ny; ++j)
-    for (std::size_t i = 0; i < g.nx; ++i) {
-      const std::size_t k = g.index(i, j);
-      const double P = fs.fields["sigma_yy"].value[k];
-      const bool junk = i == 0 || i + 1 == g.nx || j == 0 || j >= 45;
-      const double mu = junk ? 5.0 : mu_of_I(I[k], kMuS, kMu2, kI0) + noise(rng);
-      sxy.value[k] = mu * P;
-      sxy.stderr_value[k] = kNoise * P;  // stderr(mu) = stderr(sigma_xy) / P here
-    }
-  return fs;
-}
+using namespace synthetic;
 
 TEST(Calibration, RecoversAKnownMuOfILawWithinErrors) {
   const CalibrationResult r = calibrate_mu_of_I(synthetic_fields(), "synthetic");
@@ -114,6 +67,35 @@ TEST(Calibration, WritesRheologyTomlAndCalibrationJson) {
   EXPECT_TRUE(j.contains("selection"));
   for (const auto& e : fs::directory_iterator(dir / "calibration"))
     EXPECT_EQ(e.path().extension() == ".tmp", false) << e.path();  // atomic: no temporaries left
+}
+
+// Pooling (the sweep's calibration): two files of the same law with independent noise give the
+// concatenated cells, recover the law within the pooled errors, and shrink the errors by about
+// sqrt(2) (twice the cells at the same noise); a missing file is an input error naming it.
+TEST(Calibration, PoolsSeveralFieldsFiles) {
+  const CalibrationResult one = calibrate_mu_of_I(synthetic_fields(7), "a");
+  const FieldSet a = synthetic_fields(7), b = synthetic_fields(11);
+  const CalibrationResult both = calibrate_mu_of_I({{&a, "a"}, {&b, "b"}});
+  EXPECT_EQ(both.cells_total, 2 * one.cells_total);
+  EXPECT_EQ(both.cells_used, 2 * one.cells_used);
+  EXPECT_EQ(both.source, "a, b");
+  const MuOfIFit& f = both.fit;
+  EXPECT_TRUE(f.status.converged) << f.status.message;
+  EXPECT_NEAR(f.mu_s.value, kMuS, 3 * f.mu_s.error);
+  EXPECT_NEAR(f.mu_2.value, kMu2, 3 * f.mu_2.error);
+  EXPECT_NEAR(f.I0.value, kI0, 3 * f.I0.error);
+  // sqrt(2) from the doubled cell count; 10 % for the different noise draws.
+  EXPECT_NEAR(one.fit.I0.error / f.I0.error, std::sqrt(2.0), 0.1 * std::sqrt(2.0));
+
+  const fs::path dir = fs::temp_directory_path() / "siloflow_calibration_pool_test";
+  fs::remove_all(dir);
+  write_fields_h5(dir / "p1" / "dem" / "fields.h5", a, {{"source", "synthetic"}});
+  write_fields_h5(dir / "p2" / "dem" / "fields.h5", b, {{"source", "synthetic"}});
+  const CalibrationResult written = calibrate_result_dirs({dir / "p1", dir / "p2"}, dir);
+  EXPECT_EQ(written.cells_used, both.cells_used);
+  EXPECT_TRUE(fs::exists(dir / "calibration" / "rheology.toml"));
+  EXPECT_TRUE(fs::exists(dir / "calibration" / "calibration.json"));
+  EXPECT_THROW((void)calibrate_result_dirs({dir / "p1", dir / "missing"}, dir), CaseError);
 }
 
 TEST(Calibration, TooFewCellsIsAnError) {

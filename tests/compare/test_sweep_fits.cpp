@@ -143,5 +143,30 @@ TEST(SweepFits, ComparisonHasTheSideBySideStructure) {
   EXPECT_TRUE(cmp["C_prime_by_fill_height"].contains("H=250.0"));
 }
 
+// The DEM-calibrated continuum (sweep --calibrated) is a third side with its own fits, and the
+// comparison can be made against it: here its C' is 10 % above the DEM's, the literature side's 5 %.
+TEST(SweepFits, CalibratedContinuumIsAThirdSide) {
+  auto pts = synthetic_points();
+  std::mt19937 rng(1);
+  for (auto& p : pts) {
+    p.continuum_calibrated = side(p.orifice, p.fill_height, false, rng);
+    p.continuum_calibrated.summary["mass_flow_rate"] =
+        beverloo_rate(p.orifice, 1.10 * kC, kK, kPhi0);  // C' 10 % above the DEM's
+  }
+  const auto fits = sweep_fits(pts);
+  ASSERT_TRUE(fits["beverloo"].contains("continuum_calibrated"));
+  const auto& b = entry(fits["beverloo"]["continuum_calibrated"], "fill_height", 250);
+  EXPECT_NEAR(value(b["C_prime"]), 1.10 * kC, 1e-6);
+  EXPECT_NEAR(value(b["k"]), kK, 1e-6);
+  EXPECT_TRUE(fits["janssen"].contains("continuum_calibrated"));
+  const auto literature = sweep_comparison(fits);
+  const auto calibrated = sweep_comparison(fits, "continuum_calibrated");
+  EXPECT_NEAR(value(calibrated["C_prime"]["continuum"]), 1.10 * kC, 1e-6);
+  EXPECT_NEAR(value(literature["C_prime"]["continuum"]), 1.05 * kC, 1e-6);
+  EXPECT_NEAR(calibrated["C_prime"]["ratio"].get<double>(), 1.10, 0.05);
+  // Without the side (no --calibrated) fits.json has no entry for it.
+  EXPECT_FALSE(sweep_fits(synthetic_points())["beverloo"].contains("continuum_calibrated"));
+}
+
 }  // namespace
 }  // namespace silo

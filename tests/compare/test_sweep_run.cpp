@@ -2,15 +2,22 @@
 // units, the continuum on a coarse grid for a few time units): it writes sweep.json, fits.json and
 // compare/summary.json in the format of docs/outputs.md section 6; a second invocation runs
 // nothing and writes the same fits.json; a sweep file whose points differ from what is on disk is
-// refused with exit code 2.
+// refused with exit code 2. `--calibrated` on the same points, with their DEM fields replaced by
+// fields of a known mu(I) law (tests/compare/synthetic_mu_of_I.hpp), recovers the law, solves
+// every point's continuum with it and adds the third side to fits.json and the "calibrated"
+// comparison; fields from which no calibration can be made stop the sweep with a clear error.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <functional>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
+
+#include "compare/fields/field_io.hpp"
+#include "synthetic_mu_of_I.hpp"
 
 namespace {
 
@@ -123,6 +130,67 @@ TEST_F(SweepRun, ChangedPointsAreRefused) {
                          dir_ / "changed.log");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("different case"), std::string::npos) << r.output;
+}
+
+// A copy of the first sweep whose points' DEM fields are replaced by `fields(k)`.
+fs::path copy_with_fields(const fs::path& from, const fs::path& to,
+                          const std::function<silo::FieldSet(unsigned)>& fields) {
+  fs::remove_all(to);
+  fs::copy(from, to, fs::copy_options::recursive);
+  unsigned k = 0;
+  for (const char* point : {"H10_D5", "H10_D6", "H10_D7"})
+    silo::write_fields_h5(to / "points" / point / "dem" / "fields.h5", fields(++k), {{"source", "synthetic"}});
+  return to;
+}
+
+TEST_F(SweepRun, CalibratedContinuumRecoversAKnownLawAndAddsAThirdSide) {
+  ASSERT_EQ(first_.status, 0) << first_.output;
+  const fs::path out = copy_with_fields(dir_ / "out", dir_ / "calibrated",
+                                        [](unsigned k) { return silo::synthetic::synthetic_fields(k); });
+  const auto args = "sweep '" + (dir_ / "tiny.toml").string() + "' --out '" + out.string() +
+                    "' --calibrated --no-report";
+  const Invocation r = siloflow(args, dir_ / "calibrated.log");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto cal = nlohmann::json::parse(read(out / "calibration" / "calibration.json"));
+  for (const auto& [key, truth] : {std::pair{"mu_s", silo::synthetic::kMuS}, std::pair{"mu_2", silo::synthetic::kMu2},
+                                   std::pair{"I0", silo::synthetic::kI0}})
+    EXPECT_NEAR(cal[key]["value"].get<double>(), truth, 3 * cal[key]["stderr"].get<double>()) << key;
+  for (const char* point : {"H10_D5", "H10_D6", "H10_D7"}) {
+    const auto sum = nlohmann::json::parse(read(out / "points" / point / "continuum_calibrated" / "summary.json"));
+    EXPECT_EQ(sum["rheology"]["mu_s"].get<double>(), cal["mu_s"]["value"].get<double>()) << point;
+    EXPECT_EQ(sum["rheology"]["I0"].get<double>(), cal["I0"]["value"].get<double>()) << point;
+    EXPECT_TRUE(sum["mass_flow_rate"].is_number()) << point;
+    EXPECT_TRUE(fs::exists(out / "points" / point / "continuum_calibrated" / "fields.h5")) << point;
+  }
+  const auto fits = nlohmann::json::parse(read(out / "compare" / "fits.json"));
+  ASSERT_TRUE(fits["beverloo"].contains("continuum_calibrated"));
+  EXPECT_TRUE(fits["beverloo"]["continuum_calibrated"][0]["C_prime"]["value"].is_number());
+  const auto cmp = nlohmann::json::parse(read(out / "compare" / "summary.json"));
+  ASSERT_TRUE(cmp.contains("calibrated"));
+  EXPECT_TRUE(cmp["calibrated"]["C_prime"]["continuum"]["value"].is_number());
+  EXPECT_EQ(cmp["calibrated"]["rheology"]["mu_s"].get<double>(), cal["mu_s"]["value"].get<double>());
+  // The literature comparison is unchanged by the third side.
+  EXPECT_EQ(cmp["C_prime"]["continuum"], nlohmann::json::parse(fits_first_)["beverloo"]["continuum"][0]["C_prime"]);
+  // Restart: the calibration is the same, so no calibrated point is solved again.
+  const Invocation again = siloflow(args, dir_ / "calibrated_again.log");
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_EQ(again.output.find("started"), std::string::npos) << again.output;
+}
+
+TEST_F(SweepRun, CalibrationThatCannotBeMadeStopsTheSweepNamingIt) {
+  ASSERT_EQ(first_.status, 0) << first_.output;
+  const fs::path out = copy_with_fields(dir_ / "out", dir_ / "uncalibratable", [](unsigned k) {
+    silo::FieldSet f = silo::synthetic::synthetic_fields(k);
+    for (double& v : f.fields["phi"].value) v = 0.1;  // all dilute: no cell passes the selection
+    return f;
+  });
+  const Invocation r = siloflow("sweep '" + (dir_ / "tiny.toml").string() + "' --out '" + out.string() +
+                                    "' --calibrated --no-report",
+                                dir_ / "uncalibratable.log");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("calibration failed"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("cells pass"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out / "points" / "H10_D5" / "continuum_calibrated"));
 }
 
 }  // namespace

@@ -21,6 +21,17 @@ import numpy as np
 MU_W = 0.4
 PHI = 0.84
 C_PRIME, K_BEV = 1.46, 0.6
+CAL = "continuum_calibrated"  # the continuum with the DEM-calibrated mu(I) (sweep --calibrated)
+# Per side: velocity decay length factor and amplitude, Janssen K (field; base, transition), m_f
+# factor. The calibrated continuum sits between the DEM and the literature continuum.
+SIDE = {"dem": {"L": 1.0, "A": 3.0, "K": 0.57, "K_bt": (0.57, 0.62), "mf": 1.0},
+        "continuum": {"L": 1.1, "A": 3.2, "K": 0.6, "K_bt": (0.6, 0.66), "mf": 1.05},
+        CAL: {"L": 1.03, "A": 3.05, "K": 0.58, "K_bt": (0.58, 0.63), "mf": 1.01}}
+# What calibration.json and the calibrated summaries hold (made-up, recognisable numbers).
+CALIBRATION = {"mu_s": (0.3812, 0.0041), "mu_2": (0.6437, 0.0213), "I0": (0.2791, 0.0118),
+               "I_range": [2.13e-4, 0.317], "cells_used": 1234, "cells_total": 4321, "chi2": 2710.4,
+               "dof": 1231}
+LITERATURE = {"mu_s": 0.3819, "mu_2": 0.6435, "I0": 0.279}  # the case's [rheology] (Jop et al.)
 
 
 def janssen(depth, K, gamma=PHI, W=40.0, mu_w=MU_W):
@@ -41,8 +52,8 @@ def case_toml(W, D, H, name="synthetic"):
 
 
 def flow_params(D, side):
-    L = 5.0 * D / 14.0 * (1.0 if side == "dem" else 1.1)
-    A = 3.0 if side == "dem" else 3.2
+    L = 5.0 * D / 14.0 * SIDE[side]["L"]
+    A = SIDE[side]["A"]
     return L, A
 
 
@@ -61,7 +72,7 @@ def make_fields(W, D, H, side):
     vx = -0.3 * X / W * np.exp(-Y / L)
     dvy_dx = np.gradient(vy, x, axis=1)
     shear = np.sqrt(dvy ** 2 + dvy_dx ** 2) + 1e-5
-    K = 0.57 if side == "dem" else 0.6
+    K = SIDE[side]["K"]
     p = janssen(H - Y, K, W=W) * (1 - 0.6 * np.exp(-Y / L) * c) + 0.05
     inertial = shear / np.sqrt(p)
     phi = PHI - 0.1 * np.exp(-Y / L) * c
@@ -88,7 +99,7 @@ def make_fields(W, D, H, side):
         f["sigma_k_yy"] = (0.01 * p, "rho g d", "kinetic stress yy", None)
         f["sigma_c_yy"] = (1.09 * p, "rho g d", "contact stress yy", None)
     base_x = x.copy()
-    base = janssen(H, 0.57 if dem else 0.6, W=W) * (1 + 0.15 * np.tanh((np.abs(x) - D / 2) / 3))
+    base = janssen(H, K, W=W) * (1 + 0.15 * np.tanh((np.abs(x) - D / 2) / 3))
     base[np.abs(x) < D / 2] = np.nan
     tables = {"base_stress": [("x", base_x, "d"), ("sigma_yy", base, "rho g d")]}
     if dem:
@@ -140,10 +151,10 @@ def write_fields_h5(path, W, D, H, side, metadata):
 def point_numbers(W, D, H, side):
     L, A = flow_params(D, side)
     yt0 = L * math.log(A / (L * 0.01))
-    K_b, K_t = (0.57, 0.62) if side == "dem" else (0.6, 0.66)
+    K_b, K_t = SIDE[side]["K_bt"]
     sat = 1 - math.exp(-H / 60.0)
     return {
-        "mass_flow_rate": C_PRIME * PHI * (D - K_BEV) ** 1.5 * sat * (1.0 if side == "dem" else 1.05),
+        "mass_flow_rate": C_PRIME * PHI * (D - K_BEV) ** 1.5 * sat * SIDE[side]["mf"],
         "y_t_axis": yt0,
         "sigma_yy_base_mean": float(janssen(H, K_b, W=W)),
         "sigma_yy_at_y_t_axis": float(janssen(H - yt0, K_t, W=W)),
@@ -163,6 +174,8 @@ def make_result_dir(d: Path, W=40.0, D=14.0, H=60.0, sides=("dem", "continuum"),
         for k, v in nums.items():
             s[k + "_stderr"] = 0.02 * v if side == "dem" else None
         s["case"] = cj
+        if side == CAL:  # what siloflow adds to the calibrated continuum's summary
+            s["rheology"] = rheology_note()
         (d / side).mkdir(exist_ok=True)
         (d / side / "summary.json").write_text(json.dumps(s, indent=2))
         write_fields_h5(d / side / "fields.h5", W, D, H, side, {"case": cj})
@@ -181,16 +194,49 @@ def make_result_dir(d: Path, W=40.0, D=14.0, H=60.0, sides=("dem", "continuum"),
     return numbers
 
 
-def make_sweep_dir(sd: Path, W=40.0, points=None):
+def rheology_note(source="calibrated from the sweep's DEM fields (calibration/)"):
+    return {"source": source, **{k: CALIBRATION[k][0] for k in ("mu_s", "mu_2", "I0")}}
+
+
+def calibration_json():
+    """SWEEPDIR/calibration/calibration.json as `siloflow calibrate` writes it."""
+    c = CALIBRATION
+    return {"model": "mu(I) = mu_s + (mu_2 - mu_s) I / (I0 + I)",
+            "source": "points/D10_H100/dem/fields.h5, points/D14_H100/dem/fields.h5",
+            **{k: {"value": c[k][0], "stderr": c[k][1]} for k in ("mu_s", "mu_2", "I0")},
+            "I_range": c["I_range"], "cells_used": c["cells_used"], "cells_total": c["cells_total"],
+            "chi2": c["chi2"], "dof": c["dof"], "chi2_per_dof": c["chi2"] / c["dof"], "weighted": True,
+            "converged": True, "selection": {"min_phi": 0.5, "min_pressure": 0.5, "min_I": 1e-4, "max_I": 1.0,
+                                             "wall_margin": 1.5, "rule": "synthetic"}}
+
+
+def write_calibration(sd: Path) -> None:
+    (sd / "calibration").mkdir(parents=True, exist_ok=True)
+    (sd / "calibration" / "calibration.json").write_text(json.dumps(calibration_json(), indent=2))
+    (sd / "calibration" / "rheology.toml").write_text(
+        "# mu(I) calibrated by siloflow (synthetic)\n[rheology]\n"
+        + "".join(f"{k} = {CALIBRATION[k][0]}  # +- {CALIBRATION[k][1]}\n" for k in ("mu_s", "mu_2", "I0")))
+
+
+# The calibrated comparison: C', k, K of the calibrated continuum against the DEM.
+CAL_COMPARED = {"C_prime": (1.47, 0.03, True), "k": (0.6, 0.2, True), "K_base": (0.58, 0.01, True),
+                "K_transition": (0.63, 0.02, True)}
+
+
+def make_sweep_dir(sd: Path, W=40.0, points=None, calibrated=False):
     """Default points: a Janssen arm D = 14, H = 50, 100, 150 and a Beverloo arm H = 100,
-    D = 10, 12, 14 (sharing D = 14, H = 100); `points` = [(D, H), ...] replaces them."""
+    D = 10, 12, 14 (sharing D = 14, H = 100); `points` = [(D, H), ...] replaces them.
+    calibrated: as `siloflow sweep --calibrated` writes it: every point has continuum_calibrated/,
+    fits.json and summary.json their continuum_calibrated entries and "calibrated" comparison,
+    and SWEEPDIR/calibration/ the calibration."""
     sd.mkdir(parents=True, exist_ok=True)
     pts = sorted(set(points) if points else {(14.0, 50.0), (14.0, 100.0), (14.0, 150.0), (10.0, 100.0),
                                               (12.0, 100.0)})
+    sides = ("dem", "continuum") + ((CAL,) if calibrated else ())
     listing = []
     for D, H in pts:
         rel = f"points/D{D:g}_H{H:g}"
-        make_result_dir(sd / rel, W, D, H)
+        make_result_dir(sd / rel, W, D, H, sides=sides)
         listing.append({"orifice": D, "fill_height": H, "dir": rel})
     (sd / "sweep.json").write_text(json.dumps({"base_case": "synthetic.toml", "points": listing}, indent=2))
 
@@ -199,23 +245,22 @@ def make_sweep_dir(sd: Path, W=40.0, points=None):
 
     fits = {
         "beverloo": {
-            "dem": [{"fill_height": 100.0, "C_prime": pm(C_PRIME * (1 - math.exp(-100 / 60)), 0.03),
-                     "k": pm(K_BEV, 0.2), "phi0": PHI, "n_points": 3}],
-            "continuum": [{"fill_height": 100.0, "C_prime": pm(1.05 * C_PRIME * (1 - math.exp(-100 / 60)), 0.03),
-                           "k": pm(K_BEV, 0.2), "phi0": PHI, "n_points": 3}],
+            side: [{"fill_height": 100.0, "C_prime": pm(SIDE[side]["mf"] * C_PRIME * (1 - math.exp(-100 / 60)), 0.03),
+                    "k": pm(K_BEV, 0.2), "phi0": PHI, "n_points": 3}]
+            for side in sides
         },
         "janssen": {
             side: {"orifice": 14.0, "gamma": PHI, "W": W, "mu_w": MU_W,
                    "y_t0": point_numbers(W, 14.0, 100.0, side)["y_t_axis"],
-                   "base": {"K": pm(kb, 0.01)}, "transition": {"K": pm(kt, 0.02)}}
-            for side, kb, kt in (("dem", 0.57, 0.62), ("continuum", 0.6, 0.66))
+                   "base": {"K": pm(SIDE[side]["K_bt"][0], 0.01)}, "transition": {"K": pm(SIDE[side]["K_bt"][1], 0.02)}}
+            for side in sides
         },
         "velocity_scaling": {
             side: {"fill_height": 100.0,
                    "v_t": {"sqrt_gD": {"mean_relative_spread": 0.2}, "sqrt_gy_t": {"mean_relative_spread": 0.15}},
                    "v_o": {"sqrt_gD": {"mean_relative_spread": 0.03}, "sqrt_gy_t": {"mean_relative_spread": 0.1}},
                    "delta_v": {"sqrt_gD": {"mean_relative_spread": 0.12}, "sqrt_gy_t": {"mean_relative_spread": 0.04}}}
-            for side in ("dem", "continuum")
+            for side in sides
         },
     }
     (sd / "compare").mkdir(exist_ok=True)
@@ -224,6 +269,15 @@ def make_sweep_dir(sd: Path, W=40.0, points=None):
            "k": {"dem": pm(0.6, 0.2), "continuum": pm(0.6, 0.2), "ratio": 1.0, "agree": True},
            "K_base": {"dem": pm(0.57, 0.01), "continuum": pm(0.6, 0.01), "ratio": 1.053, "agree": False},
            "K_transition": {"dem": pm(0.62, 0.02), "continuum": pm(0.66, 0.02), "ratio": 1.065, "agree": False}}
+    if calibrated:
+        cmp["rheology"] = rheology_note("the case's [rheology]") | LITERATURE
+        cal = {q: {"dem": cmp[q]["dem"], "continuum": pm(v, e), "ratio": v / cmp[q]["dem"]["value"], "agree": a}
+               for q, (v, e, a) in CAL_COMPARED.items()}
+        cal["agreement_criterion"] = "|continuum - DEM| <= 2 sqrt(stderr_DEM^2 + stderr_continuum^2)"
+        cal["K_base_by_orifice"] = {"D=14.0": cal["K_base"]}
+        cal["rheology"] = rheology_note()
+        cmp["calibrated"] = cal
+        write_calibration(sd)
     (sd / "compare" / "summary.json").write_text(json.dumps(cmp, indent=2))
     return pts
 
@@ -235,4 +289,5 @@ if __name__ == "__main__":  # build a synthetic result and sweep for looking at 
     make_result_dir(root / "case", H=80.0)
     make_result_dir(root / "dem_only", H=60.0, sides=("dem",), compare=False)
     make_sweep_dir(root / "sweep")
+    make_sweep_dir(root / "sweep_calibrated", calibrated=True)
     print(root)

@@ -4,14 +4,18 @@
 Builds, in a temporary directory, result directories whose fields.h5 follow the layout of
 compare/fields/field_io.cpp exactly (written with h5py, analytic fields; synthetic_results.py):
 a complete one (DEM + continuum + compare), one without the continuum, one whose fields.h5 files
-are corrupt, a five-point sweep with fits, and a fill-height-only sweep. Runs the three scripts as a user would
-and checks:
+are corrupt, a five-point sweep with fits, the same sweep run with --calibrated (a third side,
+continuum_calibrated/, with its fits, comparison and calibration.json), and a fill-height-only sweep.
+Runs the three scripts as a user would and checks:
   * every expected PNG exists, is a real image (size, many colours, not blank);
   * report.html embeds each figure (base64 equal to the PNG file), has the numbers table with
     DEM +- err, continuum +- err, ratio and agree, the case.toml text, and no external assets;
   * a missing continuum side or an unreadable fields file is reported (in the report and under the figures),
     and is not fatal; the difference maps are then absent and named as not drawn;
   * the sweep report has the fits, the points and the sweep figures (the paper's Figs. 6-11);
+  * a calibrated sweep's report adds the DEM-against-calibrated-continuum table, the calibration
+    (mu_s, mu_2, I0 with errors, I range, cells, chi2/dof), the calibrated side in the fits, points
+    and figures; a sweep without it shows none of that (its figures keep their layout);
   * exit code 2, naming the path, for a directory that is not a result;
   * no temporary files are left behind;
   * the report's own y_t(x) (used when a fields file has no transition table) matches the
@@ -51,6 +55,18 @@ TMP: Path
 RUNS: dict[str, subprocess.CompletedProcess] = {}
 
 
+def pm_text(v: float, e: float) -> str:
+    """value ± error as the report writes it (the value to the error's second significant digit)."""
+    decimals = max(0, 1 - int(np.floor(np.log10(e))))
+    return f"{v:.{decimals}f} ± {e:.{decimals}f}"
+
+
+def png_width(path: Path) -> int:
+    import matplotlib.image as mpimg
+
+    return mpimg.imread(path).shape[1]
+
+
 def run(script: str, *args) -> subprocess.CompletedProcess:
     env = dict(os.environ, MPLBACKEND="Agg", SILOFLOW_FIG_DPI="72")  # low resolution: faster
     return subprocess.run([PYTHON, str(REPORT / script), *map(str, args)], capture_output=True, text=True,
@@ -66,10 +82,12 @@ def setUpModule():
     for side in ("dem", "continuum"):
         (TMP / "corrupt" / side / "fields.h5").write_bytes(b"this is not an HDF5 file")
     syn.make_sweep_dir(TMP / "sweep")
+    syn.make_sweep_dir(TMP / "sweep_calibrated", calibrated=True)
     syn.make_sweep_dir(TMP / "janssen_only", points=[(14.0, 50.0), (14.0, 100.0), (14.0, 150.0)])
     (TMP / "empty").mkdir()
     jobs = {
         "report_sweep": ("report.py", TMP / "sweep"),
+        "report_sweep_calibrated": ("report.py", TMP / "sweep_calibrated"),
         "figures_full": ("figures.py", TMP / "full", "--out", TMP / "figs_out"),
         "sweep_figures": ("sweep_figures.py", TMP / "janssen_only", "--out", TMP / "sweep_figs_out"),
         "report_full": ("report.py", TMP / "full"),
@@ -243,6 +261,96 @@ class Checks(unittest.TestCase):
         for D, H in ((10, 100), (12, 100), (14, 50), (14, 100), (14, 150)):
             self.assertIn(f"points/D{D}_H{H}", html, f"points table row D = {D}, H = {H}")
         self.assert_no_temporaries(d)
+
+    def test_sweep_without_calibration_has_no_calibrated_parts(self):
+        self.ok("report_sweep")
+        d = TMP / "sweep"
+        html = self.html(d)
+        self.assertNotIn("calibrat", html.lower(), "a sweep without --calibrated mentions a calibration")
+        self.assertNotIn("continuum_calibrated", html)
+        self.assertNotIn(" cal.</th>", html, "points table columns of the calibrated side")
+        self.assertIn("Nothing is missing", html)
+        self.assertLess(png_width(d / "figures" / "fig6_janssen.png"),
+                        0.85 * png_width(TMP / "sweep_calibrated" / "figures" / "fig6_janssen.png"),
+                        "Fig. 6 of a sweep without the calibrated side should keep three panels")
+
+    def test_calibrated_sweep_report(self):
+        r = self.ok("report_sweep_calibrated")
+        self.assertNotIn("Traceback", r.stderr)
+        d = TMP / "sweep_calibrated"
+        html = self.html(d)
+        self.assert_self_contained(html)
+        for name in SWEEP_PNGS:
+            self.assert_png(d / "figures" / name)
+        self.assert_embeds(html, [d / "figures" / n for n in SWEEP_PNGS])
+        rep = d / "points" / "D14_H150"
+        self.assert_embeds(html, [rep / "figures" / n for n in SINGLE_PNGS])
+        self.assertIn("Nothing is missing", html)
+        # the calibrated comparison: its own table, the calibrated continuum's value, ratio and agree
+        m = re.search(r"<h2>Compared numbers \(sweep\): DEM against the continuum with the DEM-calibrated "
+                      r"mu\(I\)</h2>(.*?)<h2>", html, re.S)
+        self.assertIsNotNone(m, "no calibrated compared-numbers section")
+        cal = m.group(1)
+        for q, (v, e, agree) in syn.CAL_COMPARED.items():
+            row = re.search(rf"<tr><td class=\"l\">{q}</td>.*?</tr>", cal)
+            self.assertIsNotNone(row, f"calibrated table: no row for {q}")
+            self.assertIn(pm_text(v, e), row.group(0), f"{q}: calibrated continuum value ± error")
+            self.assertIn('<td class="yes">yes</td>' if agree else '<td class="no">no</td>', row.group(0))
+        self.assertIn("ratio cal./DEM", cal)
+        self.assertIn("K_base_by_orifice / D=14.0", cal, "nested calibrated quantities")
+        # ... and the literature table keeps the literature continuum, without calibrated rows
+        lit = re.search(r"<h2>Compared numbers \(sweep\)</h2>(.*?)<h2>", html, re.S).group(1)
+        self.assertIn("1.530 ± 0.030", lit)
+        self.assertNotIn("calibrated", lit)
+        # the calibration: parameters with errors, I range, cells, chi2/dof
+        m = re.search(r"<h2>mu\(I\) calibration</h2>(.*?)<h2>", html, re.S)
+        self.assertIsNotNone(m, "no calibration section")
+        sec = m.group(1)
+        c = syn.CALIBRATION
+        for k in ("mu_s", "mu_2", "I0"):
+            self.assertRegex(sec, rf"<td class=\"l\">{k}</td><td>{syn.LITERATURE[k]:.4g}</td>"
+                                  rf"<td>{re.escape(pm_text(*c[k]))}</td>", f"calibration {k}")
+        self.assertIn(f"{c['I_range'][0]:.3g} .. {c['I_range'][1]:.3g}", sec)
+        self.assertIn(f"{c['cells_used']} of {c['cells_total']}", sec)
+        self.assertIn(f"{c['chi2'] / c['dof']:.3g} (chi2", sec)
+        # the calibrated side in the fits, the points table and the figure captions
+        self.assertRegex(html, r'<td class="l">continuum_calibrated</td><td>14</td><td>0.580 ± 0.010</td>')
+        self.assertIn("m_f cal.</th>", html)
+        cal_mf = syn.point_numbers(40.0, 10.0, 100.0, syn.CAL)["mass_flow_rate"]
+        self.assertIn(f"<td>{cal_mf:.4g}</td>", html, "points table: calibrated m_f")
+        self.assertIn("continuum_calibrated/; its fits from compare/fits.json", html, "sweep figure captions")
+        self.assertIn("continuum (DEM-calibrated mu(I)): summary + fields", html, "representative point status")
+        self.assertIn("Second row: the continuum with the DEM-calibrated mu(I) minus DEM", html)
+        self.assert_no_temporaries(d)
+
+    def test_calibrated_side_is_optional(self):
+        from report import calibration_section
+        from siloflow_io import CALIBRATED, is_result_dir, load_result, load_sweep
+
+        # a result needs no continuum_calibrated/ ...
+        self.assertTrue(is_result_dir(TMP / "full"))
+        self.assertNotIn(CALIBRATED, load_result(TMP / "full", with_fields=False).sides)
+        self.assertFalse(load_sweep(TMP / "sweep", with_fields=False).calibrated)
+        # ... nor does continuum_calibrated/ alone make a result directory
+        only = TMP / "calibrated_only"
+        shutil.copytree(TMP / "sweep_calibrated" / "points" / "D14_H50" / CALIBRATED, only / CALIBRATED)
+        self.assertFalse(is_result_dir(only))
+        # a calibrated sweep without calibration.json: the section says so, and so do the notes
+        sw = load_sweep(TMP / "sweep_calibrated", with_fields=False)
+        self.assertTrue(sw.calibrated)
+        self.assertIsNotNone(sw.calibration)
+        sw.calibration = None
+        notes: list[str] = []
+        text = "".join(calibration_section(sw, notes))
+        self.assertIn("calibration.json is missing", text)
+        self.assertTrue(any("calibration.json is missing" in n for n in notes), notes)
+        # a calibrated continuum that ran with other parameters than calibration.json is named
+        sw = load_sweep(TMP / "sweep_calibrated", with_fields=False)
+        sw.points[0].result.sides[CALIBRATED].summary["rheology"]["mu_s"] = 0.5
+        notes = []
+        calibration_section(sw, notes)
+        self.assertEqual(len(notes), 1, notes)
+        self.assertIn("not those of calibration/calibration.json", notes[0])
 
     # ---- the report's own analysis ------------------------------------------------------------------
 
