@@ -137,11 +137,13 @@ nlohmann::json run_continuum(const silo::Case& c, const std::filesystem::path& d
 // gives parameters the continuum cannot use.
 nlohmann::json apply_calibration(silo::Case& c, const std::filesystem::path& dir, const MpiSession& mpi) {
   const auto cal = siloapp::calibrate_on_rank0({dir}, dir, mpi.rank, mpi.active);
+  const nlohmann::json replaced = {{"mu_s", c.rheology.mu_s}, {"mu_2", c.rheology.mu_2}, {"I0", c.rheology.I0}};
   c.rheology.mu_s = cal.mu_s;
   c.rheology.mu_2 = cal.mu_2;
   c.rheology.I0 = cal.I0;
   return {{"source", "calibrated from " + (dir / "dem" / "fields.h5").string() + " (calibration/)"},
-          {"mu_s", cal.mu_s}, {"mu_2", cal.mu_2}, {"I0", cal.I0}, {"calibration", cal.note}};
+          {"mu_s", cal.mu_s}, {"mu_2", cal.mu_2}, {"I0", cal.I0}, {"calibration", cal.note},
+          {"case_rheology", replaced}};
 }
 
 int cmd_check(const CaseArgs& a) {

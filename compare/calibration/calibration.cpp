@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 
 #include "compare/case/case_file.hpp"
@@ -65,6 +66,7 @@ void select_cells(const FieldSet& fields, const std::string& source, const Calib
       if (!(std::isfinite(mu[k]) && mu[k] > 0)) continue;
       r.I.push_back(I[k]);
       r.mu.push_back(mu[k]);
+      r.cell_source.push_back(r.sources.size());
       const double e = mu_stderr(sxx.value[k], sxy.value[k], syy.value[k], at(sxx.stderr_value, k),
                                  at(sxy.stderr_value, k), at(syy.stderr_value, k));
       r.mu_stderr.push_back(e);
@@ -82,6 +84,7 @@ CalibrationResult calibrate_mu_of_I(const std::vector<SourcedFields>& sets, cons
   for (const auto& s : sets) {
     select_cells(*s.fields, s.source, o, r, weighted);
     r.source += (r.source.empty() ? "" : ", ") + s.source;
+    r.sources.push_back(s.source);
   }
   r.cells_used = r.I.size();
   if (!weighted) r.mu_stderr.clear();
@@ -105,6 +108,7 @@ nlohmann::json calibration_json(const CalibrationResult& r) {
   nlohmann::json j;
   j["model"] = "mu(I) = mu_s + (mu_2 - mu_s) I / (I0 + I)";
   j["source"] = r.source;
+  j["sources"] = r.sources;
   j["mu_s"] = pe(r.fit.mu_s);
   j["mu_2"] = pe(r.fit.mu_2);
   j["I0"] = pe(r.fit.I0);
@@ -127,6 +131,24 @@ nlohmann::json calibration_json(const CalibrationResult& r) {
                              : "none (some cell had no stderr): covariance scaled by chi2/dof"}};
   return j;
 }
+
+namespace {
+
+// The selected cells, one per line after the header; mu_stderr is empty when the fit was
+// unweighted; source indexes calibration.json's sources.
+std::string cells_csv(const CalibrationResult& r) {
+  std::ostringstream out;
+  out.precision(17);
+  out << "I,mu,mu_stderr,source\n";  // the columns are described in docs/outputs.md section 7
+  for (std::size_t k = 0; k < r.I.size(); ++k) {
+    out << r.I[k] << ',' << r.mu[k] << ',';
+    if (!r.mu_stderr.empty()) out << r.mu_stderr[k];
+    out << ',' << r.cell_source[k] << '\n';
+  }
+  return out.str();
+}
+
+}  // namespace
 
 CalibrationResult calibrate_result_dirs(const std::vector<std::filesystem::path>& dirs,
                                         const std::filesystem::path& out_dir, const CalibrationOptions& o) {
@@ -152,6 +174,7 @@ CalibrationResult calibrate_result_dirs(const std::vector<std::filesystem::path>
   toml += rheology_toml(r.fit);
   write_file_atomically(out_dir / "calibration" / "rheology.toml", toml);
   write_file_atomically(out_dir / "calibration" / "calibration.json", calibration_json(r).dump(2) + "\n");
+  write_file_atomically(out_dir / "calibration" / "cells.csv", cells_csv(r));
   return r;
 }
 

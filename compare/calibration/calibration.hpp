@@ -41,7 +41,9 @@ struct CalibrationResult {
   CalibrationOptions options;
   std::size_t cells_total = 0, cells_used = 0;
   std::vector<double> I, mu, mu_stderr;  // the selected cells (mu_stderr empty when unweighted)
-  std::string source;                    // the fields file
+  std::vector<std::size_t> cell_source;  // per selected cell: its index into `sources`
+  std::vector<std::string> sources;      // the fields files, in the order given
+  std::string source;                    // the same, joined with ", "
 };
 
 // One fields file of a pooled calibration: the fields and the name errors and the JSON use.
@@ -63,12 +65,13 @@ CalibrationResult calibrate_mu_of_I(const FieldSet& fields, const std::string& s
 CalibrationResult calibrate_mu_of_I(const std::vector<SourcedFields>& sets,
                                     const CalibrationOptions& options = {});
 
-// calibration.json: values with errors, I range, cells used, chi2, the selection rules.
+// calibration.json: values with errors, I range, cells used, chi2, the selection rules, sources.
 nlohmann::json calibration_json(const CalibrationResult& r);
 
 // Reads DIR/dem/fields.h5, calibrates, and writes DIR/calibration/rheology.toml (the [rheology]
-// block of rheology_toml with a header naming the source and the selection) and
-// DIR/calibration/calibration.json, each atomically. Returns the result. A DIR without
+// block of rheology_toml with a header naming the source and the selection),
+// DIR/calibration/calibration.json and DIR/calibration/cells.csv (the selected cells: I, mu,
+// mu_stderr, source index; what the report plots), each atomically. Returns the result. A DIR without
 // dem/fields.h5 is a CaseError (invalid input, exit code 2).
 CalibrationResult calibrate_result_dir(const std::filesystem::path& dir,
                                        const CalibrationOptions& options = {});

@@ -27,11 +27,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import calibration_figure as calibration_figure_module  # noqa: E402
 import figures as single_figures  # noqa: E402
 import sweep_figures  # noqa: E402
 from plotkit import Figure  # noqa: E402
 from siloflow_io import (ALL_SIDES, CALIBRATED, COMPARED, SIDE_LABEL, SIDES, NotAResultDir, Result,  # noqa: E402
-                         Sweep, compared_rows, is_result_dir, is_sweep_dir, load_result, load_sweep, num,
+                         Sweep, compared_rows, is_result_dir, is_sweep_dir, load_calibration, load_result,
+                         load_sweep, num,
                          value_err, write_atomically)
 
 UNITS = {
@@ -277,6 +279,7 @@ def result_body(res: Result, figdir: Path, notes: list[str], heading_level: int 
     return [f"<{h}>Compared numbers</{h}>", compare_table(res.compare, res.sides, notes, str(res.dir))] + \
            ([f"<{h}>Compared numbers: DEM against the continuum with the DEM-calibrated mu(I)</{h}>", cal]
             if cal is not None else []) + \
+           result_calibration_section(res, figdir, notes, h) + \
            [f"<{h}>Runs</{h}>", side_details(res),
             f"<{h}>Case as run</{h}>", f"<p class='small'>{esc(res.dir / 'case.toml')}</p>", case,
             f"<{h}>Figures</{h}>"] + [embed(f) for f in figs] + \
@@ -395,20 +398,9 @@ def _rheology_checks(sw: Sweep, notes: list[str]) -> None:
                      f"{rheology_text(rh)}, not those of calibration/calibration.json")
 
 
-def calibration_section(sw: Sweep, notes: list[str]) -> list[str]:
-    """SWEEPDIR/calibration/calibration.json: the fitted mu(I) beside the case's, and the fit's
-    facts. Nothing for a sweep with neither a calibration nor a calibrated continuum."""
-    where = sw.dir / "calibration" / "calibration.json"
-    c = sw.calibration
-    if c is None:
-        if not sw.calibrated:
-            return []
-        notes.append(f"{where} is missing: the calibration the calibrated continuum used is not shown")
-        return ["<h2>mu(I) calibration</h2>", f"<p class='no'>{esc(where)} is missing.</p>"]
-    _rheology_checks(sw, notes)
-    lit = (sw.compare or {}).get("rheology")
-    lit = lit if isinstance(lit, dict) else {}
-    params = table(["parameter", f"continuum mu(I) ({lit.get('source', 'the case')})", "calibrated ± stderr"],
+def calibration_facts(c: dict, lit: dict, lit_name: str) -> list[str]:
+    """The fitted mu(I) beside the case's, and the fit's facts (calibration.json)."""
+    params = table(["parameter", f"continuum mu(I) ({lit_name})", "calibrated ± stderr"],
                    [[k, fmt_pm(*value_err(lit, k)), fmt_pm(*value_err(c, k))] for k in ("mu_s", "mu_2", "I0")])
     rng = c.get("I_range")
     lo, hi = (rng + [None, None])[:2] if isinstance(rng, list) else (None, None)
@@ -424,12 +416,59 @@ def calibration_section(sw: Sweep, notes: list[str]) -> list[str]:
     if conv is False and c.get("message"):
         facts.append(["fit message", str(c["message"])])
     source = c.get("source")
+    return ([params, table(["", ""], facts)]
+            + ([f"<details><summary>source (the DEM fields used)</summary><pre>{esc(source)}</pre></details>"]
+               if source else []))
+
+
+def calibration_figure(cal_dir: Path, c: dict, lit: dict, figdir: Path, notes: list[str]) -> list[str]:
+    fig = calibration_figure_module.fig_mu_of_I(cal_dir, c, lit, figdir)
+    if isinstance(fig, str):
+        notes.append(fig)
+        return [f"<p class='no'>{esc(fig)}</p>"]
+    return [embed(fig)]
+
+
+def calibration_section(sw: Sweep, notes: list[str], figdir: Path | None = None) -> list[str]:
+    """SWEEPDIR/calibration/calibration.json: the fitted mu(I) beside the case's, the fit's facts
+    and the figure of the cells. Nothing for a sweep with neither a calibration nor a calibrated
+    continuum."""
+    where = sw.dir / "calibration" / "calibration.json"
+    c = sw.calibration
+    if c is None:
+        if not sw.calibrated:
+            return []
+        notes.append(f"{where} is missing: the calibration the calibrated continuum used is not shown")
+        return ["<h2>mu(I) calibration</h2>", f"<p class='no'>{esc(where)} is missing.</p>"]
+    _rheology_checks(sw, notes)
+    lit = (sw.compare or {}).get("rheology")
+    lit = lit if isinstance(lit, dict) else {}
     return (["<h2>mu(I) calibration</h2>",
              f"<p>mu(I) = mu_s + (mu_2 - mu_s) I / (I0 + I) fitted to the DEM cells of the sweep's points "
              f"(<code>{esc(where.relative_to(sw.dir))}</code>); the calibrated continuum runs with these "
-             "parameters (a point that did not is named under Status).</p>", params, table(["", ""], facts)]
-            + ([f"<details><summary>source (the DEM fields used)</summary><pre>{esc(source)}</pre></details>"]
-               if source else []))
+             "parameters (a point that did not is named under Status).</p>"]
+            + calibration_facts(c, lit, lit.get("source", "the case"))
+            + calibration_figure(sw.dir / "calibration", c, lit, figdir or sw.dir / "figures", notes))
+
+
+def result_calibration_section(res: Result, figdir: Path, notes: list[str], h: str) -> list[str]:
+    """DIR/calibration/ of `siloflow calibrate` or `run --calibrated`: the fit and its figure;
+    beside it the case's own mu(I) (compare/summary.json's rheology.case_rheology after
+    `run --calibrated`, else the case's [rheology]). Nothing without calibration.json."""
+    c = load_calibration(res.dir, notes)
+    if c is None:
+        return []
+    rh = (res.compare or {}).get("rheology") if isinstance(res.compare, dict) else None
+    if isinstance(rh, dict) and isinstance(rh.get("case_rheology"), dict):
+        lit, name = rh["case_rheology"], "the case's, replaced by the calibration in this run"
+    elif isinstance(rh, dict) and str(rh.get("source", "")).startswith("calibrated"):
+        lit, name = {}, "not recorded: case.toml holds the calibrated values"  # an older run --calibrated
+    else:
+        lit, name = res.case.get("rheology", {}) or {}, "the case's [rheology]"
+    return ([f"<{h}>mu(I) calibration</{h}>",
+             "<p>mu(I) = mu_s + (mu_2 - mu_s) I / (I0 + I) fitted to this result's DEM cells "
+             "(<code>calibration/</code>).</p>"]
+            + calibration_facts(c, lit, name) + calibration_figure(res.dir / "calibration", c, lit, figdir, notes))
 
 
 def representative(sw: Sweep):

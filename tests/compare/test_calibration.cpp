@@ -95,6 +95,16 @@ TEST(Calibration, PoolsSeveralFieldsFiles) {
   EXPECT_EQ(written.cells_used, both.cells_used);
   EXPECT_TRUE(fs::exists(dir / "calibration" / "rheology.toml"));
   EXPECT_TRUE(fs::exists(dir / "calibration" / "calibration.json"));
+  // cells.csv: one line per used cell after the header, the second file's cells last.
+  std::ifstream csv(dir / "calibration" / "cells.csv");
+  std::string line, last;
+  std::size_t lines = 0;
+  while (std::getline(csv, line)) {
+    ++lines;
+    last = line;
+  }
+  EXPECT_EQ(lines, 1 + written.cells_used);
+  EXPECT_EQ(last.substr(last.rfind(',') + 1), "1");
   EXPECT_THROW((void)calibrate_result_dirs({dir / "p1", dir / "missing"}, dir), CaseError);
 }
 

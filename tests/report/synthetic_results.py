@@ -203,6 +203,7 @@ def calibration_json():
     c = CALIBRATION
     return {"model": "mu(I) = mu_s + (mu_2 - mu_s) I / (I0 + I)",
             "source": "points/D10_H100/dem/fields.h5, points/D14_H100/dem/fields.h5",
+            "sources": ["points/D10_H100/dem/fields.h5", "points/D14_H100/dem/fields.h5"],
             **{k: {"value": c[k][0], "stderr": c[k][1]} for k in ("mu_s", "mu_2", "I0")},
             "I_range": c["I_range"], "cells_used": c["cells_used"], "cells_total": c["cells_total"],
             "chi2": c["chi2"], "dof": c["dof"], "chi2_per_dof": c["chi2"] / c["dof"], "weighted": True,
@@ -210,9 +211,23 @@ def calibration_json():
                                              "wall_margin": 1.5, "rule": "synthetic"}}
 
 
+def calibration_cells(n: int = 600, seed: int = 3) -> np.ndarray:
+    """(I, mu, mu_stderr, source) rows on the CALIBRATION law with noise of 0.02, I log-uniform
+    over its I_range, sources alternating between the two fields files of calibration_json()."""
+    rng = np.random.default_rng(seed)
+    lo, hi = CALIBRATION["I_range"]
+    I = 10.0 ** rng.uniform(np.log10(lo), np.log10(hi), n)
+    ms, m2, i0 = (CALIBRATION[k][0] for k in ("mu_s", "mu_2", "I0"))
+    mu = ms + (m2 - ms) * I / (i0 + I) + rng.normal(0, 0.02, n)
+    return np.column_stack([I, mu, np.full(n, 0.02), np.arange(n) % 2])
+
+
 def write_calibration(sd: Path) -> None:
+    """calibration.json, rheology.toml and cells.csv as `siloflow calibrate` writes them."""
     (sd / "calibration").mkdir(parents=True, exist_ok=True)
     (sd / "calibration" / "calibration.json").write_text(json.dumps(calibration_json(), indent=2))
+    rows = "".join(f"{i!r},{m!r},{e!r},{int(k)}\n" for i, m, e, k in calibration_cells())
+    (sd / "calibration" / "cells.csv").write_text("I,mu,mu_stderr,source\n" + rows)
     (sd / "calibration" / "rheology.toml").write_text(
         "# mu(I) calibrated by siloflow (synthetic)\n[rheology]\n"
         + "".join(f"{k} = {CALIBRATION[k][0]}  # +- {CALIBRATION[k][1]}\n" for k in ("mu_s", "mu_2", "I0")))

@@ -77,6 +77,8 @@ def setUpModule():
     global TMP
     TMP = Path(tempfile.mkdtemp(prefix="siloflow_report_test_"))
     syn.make_result_dir(TMP / "full", H=70.0)
+    syn.make_result_dir(TMP / "full_calibrated", H=70.0)  # `siloflow calibrate` run on it
+    syn.write_calibration(TMP / "full_calibrated")
     syn.make_result_dir(TMP / "dem_only", H=50.0, sides=("dem",), compare=False)
     syn.make_result_dir(TMP / "corrupt", H=50.0)
     for side in ("dem", "continuum"):
@@ -91,6 +93,7 @@ def setUpModule():
         "figures_full": ("figures.py", TMP / "full", "--out", TMP / "figs_out"),
         "sweep_figures": ("sweep_figures.py", TMP / "janssen_only", "--out", TMP / "sweep_figs_out"),
         "report_full": ("report.py", TMP / "full"),
+        "report_full_calibrated": ("report.py", TMP / "full_calibrated"),
         "report_dem_only": ("report.py", TMP / "dem_only"),
         "report_corrupt": ("report.py", TMP / "corrupt"),
     }
@@ -321,7 +324,30 @@ class Checks(unittest.TestCase):
         self.assertIn("continuum_calibrated/; its fits from compare/fits.json", html, "sweep figure captions")
         self.assertIn("continuum (DEM-calibrated mu(I)): summary + fields", html, "representative point status")
         self.assertIn("Second row: the continuum with the DEM-calibrated mu(I) minus DEM", html)
+        # the figure of the calibration cells, inside the calibration section
+        self.assert_png(d / "figures" / "fig_mu_of_I.png")
+        self.assert_embeds(html, [d / "figures" / "fig_mu_of_I.png"])
+        self.assertIn('id="fig_mu_of_I"', sec)
+        self.assertIn("coloured by the 2 points pooled", sec)
         self.assert_no_temporaries(d)
+
+    def test_result_with_calibration_shows_it(self):
+        """A result directory after `siloflow calibrate`: the calibration section (the fit beside
+        the case's [rheology]) and the figure of the cells; without calibration/, neither."""
+        self.ok("report_full_calibrated")
+        d = TMP / "full_calibrated"
+        html = self.html(d)
+        self.assert_self_contained(html)
+        m = re.search(r"<h2>mu\(I\) calibration</h2>(.*?)<h2>", html, re.S)
+        self.assertIsNotNone(m, "no calibration section")
+        sec = m.group(1)
+        self.assertIn(pm_text(*syn.CALIBRATION["mu_s"]), sec)
+        self.assertIn("continuum mu(I) (the case&#x27;s [rheology])", sec)
+        self.assert_png(d / "figures" / "fig_mu_of_I.png")
+        self.assert_embeds(html, [d / "figures" / "fig_mu_of_I.png"])
+        self.ok("report_full")
+        self.assertNotIn("mu(I) calibration", self.html(TMP / "full"))
+        self.assertFalse((TMP / "full" / "figures" / "fig_mu_of_I.png").exists())
 
     def test_calibrated_side_is_optional(self):
         from report import calibration_section
@@ -341,14 +367,14 @@ class Checks(unittest.TestCase):
         self.assertIsNotNone(sw.calibration)
         sw.calibration = None
         notes: list[str] = []
-        text = "".join(calibration_section(sw, notes))
+        text = "".join(calibration_section(sw, notes, TMP / "section_figs"))
         self.assertIn("calibration.json is missing", text)
         self.assertTrue(any("calibration.json is missing" in n for n in notes), notes)
         # a calibrated continuum that ran with other parameters than calibration.json is named
         sw = load_sweep(TMP / "sweep_calibrated", with_fields=False)
         sw.points[0].result.sides[CALIBRATED].summary["rheology"]["mu_s"] = 0.5
         notes = []
-        calibration_section(sw, notes)
+        calibration_section(sw, notes, TMP / "section_figs")  # not over the report's own figures
         self.assertEqual(len(notes), 1, notes)
         self.assertIn("not those of calibration/calibration.json", notes[0])
 
