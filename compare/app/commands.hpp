@@ -45,6 +45,11 @@ struct SharedCalibration {
 SharedCalibration calibrate_on_rank0(const std::vector<std::filesystem::path>& dirs,
                                      const std::filesystem::path& out_dir, int rank, bool mpi_active);
 
+// `siloflow reanalyse DIR` (reanalyse_command.cpp): the silo analysis of a result or sweep
+// directory recomputed from its fields files. Returns the exit code; throws silo::CaseError for a
+// directory that is neither kind.
+int cmd_reanalyse(const std::string& dir);
+
 // /usr/bin/python3 compare/report/report.py DIR; the script's exit status (1 if it did not run).
 int run_report(const std::filesystem::path& dir);
 

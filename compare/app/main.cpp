@@ -197,6 +197,11 @@ int main(int argc, char** argv) {
   std::string calibrate_dir;
   auto* calibrate_cmd = app.add_subcommand("calibrate", "fit mu(I) to the DEM fields of a result directory");
   calibrate_cmd->add_option("dir", calibrate_dir, "result directory (with dem/fields.h5)")->required();
+  std::string reanalyse_dir;
+  auto* reanalyse_cmd = app.add_subcommand(
+      "reanalyse", "recompute the transition point and the stresses at it from the fields files of a "
+                   "result or sweep directory (nothing is rerun)");
+  reanalyse_cmd->add_option("dir", reanalyse_dir, "result or sweep directory")->required();
   auto* dem_cmd = app.add_subcommand("dem", "run the DEM ensemble of a case");
   add_case_args(dem_cmd, dem_args, true);
   auto* cont_cmd = app.add_subcommand("continuum", "run the mu(I) continuum solver of a case");
@@ -278,6 +283,7 @@ int main(int argc, char** argv) {
       if (!r.fit.status.converged) std::cerr << "warning: the fit did not converge: " << r.fit.status.message << "\n";
       return 0;
     }
+    if (*reanalyse_cmd) return mpi.rank == 0 ? siloapp::cmd_reanalyse(reanalyse_dir) : 0;
     if (*dem_cmd) {
       const silo::Case c = load_validated(dem_args, false);
       run_dem(c, out_dir(dem_args, c), dem_args, mpi);

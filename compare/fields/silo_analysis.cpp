@@ -66,4 +66,21 @@ SiloAnalysis analyse_silo(const FieldSet& fs, const std::vector<double>& base_pr
   return a;
 }
 
+SiloAnalysisErrors analysis_errors_from_fields(const FieldSet& fs, const SiloAnalysis& a,
+                                               const SiloShape& shape, double critical_gradient) {
+  SiloAnalysisErrors e;
+  e.y_t_axis = transition_axis_stderr(fs, critical_gradient, shape.fill_height - kSurfaceBand);
+  e.sigma_yy_at_y_t_axis = std::numeric_limits<double>::quiet_NaN();
+  if (!fs.has("sigma_yy") || !std::isfinite(a.y_t_axis)) return e;
+  const Field& s = fs.at("sigma_yy");
+  if (s.stderr_value.size() != fs.grid.size()) return e;
+  FieldSet se;  // the stderr as a field, to sample it by the same rule
+  se.grid = fs.grid;
+  se.fields["se"] = Field{s.unit, "", s.stderr_value, {}};
+  const double y = a.y_t_axis, h = fs.grid.dy;
+  const double slope = (sample_on_axis(fs, "sigma_yy", y + 0.5 * h) - sample_on_axis(fs, "sigma_yy", y - 0.5 * h)) / h;
+  e.sigma_yy_at_y_t_axis = std::hypot(sample_on_axis(se, "se", y), slope * e.y_t_axis);
+  return e;
+}
+
 }  // namespace silo

@@ -33,6 +33,16 @@ struct SiloAnalysis {
 SiloAnalysis analyse_silo(const FieldSet& fs, const std::vector<double>& base_profile,
                           const SiloShape& shape, double critical_gradient);
 
+// First-order errors of y_t0 and sigma_yy(y_t0) from the fields' stderr (for results whose
+// replicas are gone, `siloflow reanalyse`): y_t0's by transition_axis_stderr with the same y_max;
+// sigma_yy's as sqrt(stderr(sigma_yy)^2 + (d sigma_yy / dy stderr(y_t0))^2) on the axis. NaN
+// where a stderr is missing.
+struct SiloAnalysisErrors {
+  double y_t_axis = 0, sigma_yy_at_y_t_axis = 0;
+};
+SiloAnalysisErrors analysis_errors_from_fields(const FieldSet& fs, const SiloAnalysis& a,
+                                               const SiloShape& shape, double critical_gradient);
+
 // Mean of the base profile over |x| in [D/2 + 3, W/2 - 3] (bins by their centres).
 double mean_base_stress(const FieldGrid& grid, const std::vector<double>& base_profile,
                         const SiloShape& shape);

@@ -38,23 +38,47 @@ double on_axis(const AxisColumns& a, double left, double right) {
   return a.left == a.right ? left : (1 - a.w) * left + a.w * right;
 }
 
-// The transition height in column i of the gradient magnitude g (see the header's rule).
+// The crossing in column i of the gradient magnitude g (see the header's rule): the top of the
+// gradient region that starts at the outlet row, between the cells `below` and `above`.
+struct Crossing {
+  double y = kNaN;
+  std::size_t below = 0, above = 0;  // grid indices of the two cells interpolated between
+  double dy = 0;                     // the distance of their centres
+};
+
+Crossing column_crossing(const FieldGrid& grid, const std::vector<double>& g, std::size_t i,
+                         double critical, double y_max) {
+  bool have_below = false;
+  double g_below = 0, y_below = 0;
+  std::size_t k_below = 0;
+  for (std::size_t j = outlet_row(grid); j < grid.ny; ++j) {
+    const double y = grid.y_centre(j);
+    if (y > y_max) break;
+    const std::size_t k = grid.index(i, j);
+    const double gj = g[k];
+    if (!std::isfinite(gj)) continue;
+    if (!have_below && gj < critical) return {};  // no gradient region at the outlet
+    if (have_below && g_below >= critical && gj < critical) {
+      return {y_below + (critical - g_below) * (y - y_below) / (gj - g_below), k_below, k, y - y_below};
+    }
+    have_below = true;
+    g_below = gj;
+    y_below = y;
+    k_below = k;
+  }
+  return {};
+}
+
 double column_transition(const FieldGrid& grid, const std::vector<double>& g, std::size_t i,
                          double critical, double y_max) {
-  bool have_above = false;
-  double g_above = 0, y_above = 0;
-  for (std::size_t j = grid.ny; j-- > 0;) {
-    const double y = grid.y_centre(j);
-    const double gj = g[grid.index(i, j)];
-    if (y > y_max || !std::isfinite(gj)) continue;
-    if (have_above && g_above < critical && gj >= critical) {
-      return y_above + (critical - g_above) * (y - y_above) / (gj - g_above);
-    }
-    have_above = true;
-    g_above = gj;
-    y_above = y;
-  }
-  return kNaN;
+  return column_crossing(grid, g, i, critical, y_max).y;
+}
+
+std::vector<double> gradient_magnitude(const FieldSet& fs) {
+  std::vector<double> g = fs.has("dvy_dy") ? fs.at("dvy_dy").value : partial_y(fs.grid, fs.at("vy").value);
+  if (g.size() != fs.grid.size()) throw std::invalid_argument("find_transition_point: wrong field size");
+  for (double& v : g) v = std::abs(v);
+  return g;
 }
 
 }  // namespace
@@ -62,10 +86,7 @@ double column_transition(const FieldGrid& grid, const std::vector<double>& g, st
 TransitionPoint find_transition_point(const FieldSet& fs, double orifice_width, double critical,
                                       double y_max) {
   const FieldGrid& grid = fs.grid;
-  std::vector<double> g =
-      fs.has("dvy_dy") ? fs.at("dvy_dy").value : partial_y(grid, fs.at("vy").value);
-  if (g.size() != grid.size()) throw std::invalid_argument("find_transition_point: wrong field size");
-  for (double& v : g) v = std::abs(v);
+  const std::vector<double> g = gradient_magnitude(fs);
 
   TransitionPoint tp;
   tp.critical = critical;
@@ -81,6 +102,26 @@ TransitionPoint find_transition_point(const FieldSet& fs, double orifice_width, 
   tp.y_t0 = on_axis(a, column_transition(grid, g, a.left, critical, y_max),
                     column_transition(grid, g, a.right, critical, y_max));
   return tp;
+}
+
+double transition_axis_stderr(const FieldSet& fs, double critical, double y_max) {
+  if (!fs.has("dvy_dy")) return kNaN;
+  const Field& f = fs.at("dvy_dy");
+  if (f.stderr_value.size() != fs.grid.size()) return kNaN;
+  const std::vector<double> g = gradient_magnitude(fs);
+  const auto& se = f.stderr_value;
+  // y_t = y_b + dy (c - g_b) / s with s = g_a - g_b: dy_t/dg_b = dy (c - g_a) / s^2 and
+  // dy_t/dg_a = -dy (c - g_b) / s^2; the cells' errors are independent (and err(|g|) = err(g)).
+  auto column_variance = [&](std::size_t i) {
+    const Crossing c = column_crossing(fs.grid, g, i, critical, y_max);
+    if (!std::isfinite(c.y)) return kNaN;
+    const double gb = g[c.below], ga = g[c.above], s = ga - gb, dy = c.dy;
+    const double db = dy * (critical - ga) / (s * s), da = -dy * (critical - gb) / (s * s);
+    return db * db * se[c.below] * se[c.below] + da * da * se[c.above] * se[c.above];
+  };
+  const AxisColumns a = axis_columns(fs.grid);
+  if (a.left == a.right) return std::sqrt(column_variance(a.left));
+  return std::sqrt((1 - a.w) * (1 - a.w) * column_variance(a.left) + a.w * a.w * column_variance(a.right));
 }
 
 double sample_in_column(const FieldSet& fs, const std::string& name, std::size_t column, double y) {

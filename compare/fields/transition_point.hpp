@@ -6,12 +6,17 @@
 //    see derived_fields.hpp). Cells where g is NaN, and cells whose centre lies above y_max, are
 //    skipped (y_max lets a caller exclude the free surface and the reinsertion band).
 //  * Columns: every grid column i whose centre satisfies |x_i| < D/2 (the central domain).
-//  * In each column, scan the remaining cells from the top down, and stop at the first pair of
-//    consecutive (finite) cells a above b with g_a < critical <= g_b. Then
-//        y_t = y_a + (critical - g_a) (y_b - y_a) / (g_b - g_a),
-//    linear interpolation between the two cell centres. Cells at the top that already exceed the
-//    critical value (free surface, falling reinserted grains) do not count: only a crossing from
-//    below to above does. No crossing: y_t = NaN.
+//  * In each column, scan up from the outlet row (the lowest row entirely at y >= 0, below) and
+//    stop at the first pair of consecutive (finite) cells b below a with g_b >= critical > g_a.
+//    Then
+//        y_t = y_b + (critical - g_b) (y_a - y_b) / (g_a - g_b),
+//    linear interpolation between the two cell centres: the top of the gradient region that
+//    starts at the orifice, the paper's "vertical extent of the region of orifice influence".
+//    Why from below: in the plug above y_t the mean gradient is ~0 but a coarse-grained cell's
+//    noise is ~1e-3-1e-2, so over a tall column some cell exceeds the critical value by chance; a
+//    scan from the top would stop there (it gave y_t0 = 185 d at H = 350 with 3 x 30 sqrt(d/g)),
+//    while the region next to the orifice is crossed once. An outlet cell already below the
+//    critical value (no gradient region) or no crossing below y_max: y_t = NaN.
 //  * y_t0 = y_t on the axis x = 0: the value of the column centred on x = 0 if there is one (within
 //    1e-9 dx), else the linear interpolation in x between the two columns on either side of x = 0
 //    (NaN if either is NaN).
@@ -45,6 +50,13 @@ struct TransitionPoint {
 TransitionPoint find_transition_point(const FieldSet& fs, double orifice_width,
                                       double critical = 0.01,
                                       double y_max = std::numeric_limits<double>::infinity());
+
+// First-order (delta-method) standard error of y_t0 from the dvy_dy stderr field: the two cells
+// each axis column interpolates between, with independent errors, propagated through the linear
+// interpolation; NaN without a dvy_dy stderr or without a crossing. For results whose replicas are
+// gone (`siloflow reanalyse`); a run's own summary uses the jackknife over its replicas instead.
+double transition_axis_stderr(const FieldSet& fs, double critical = 0.01,
+                              double y_max = std::numeric_limits<double>::infinity());
 
 double sample_in_column(const FieldSet& fs, const std::string& name, std::size_t column, double y);
 double sample_on_axis(const FieldSet& fs, const std::string& name, double y);

@@ -6,6 +6,8 @@
 // fields of a known mu(I) law (tests/compare/synthetic_mu_of_I.hpp), recovers the law, solves
 // every point's continuum with it and adds the third side to fits.json and the "calibrated"
 // comparison; fields from which no calibration can be made stop the sweep with a clear error.
+// `reanalyse` of the sweep reproduces the analysis the runs wrote (same rules, same fields) and
+// records what it did; a directory of neither kind is refused with exit code 2.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -191,6 +193,30 @@ TEST_F(SweepRun, CalibrationThatCannotBeMadeStopsTheSweepNamingIt) {
   EXPECT_NE(r.output.find("calibration failed"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("cells pass"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out / "points" / "H10_D5" / "continuum_calibrated"));
+}
+
+TEST_F(SweepRun, ReanalyseReproducesTheRunsOwnAnalysis) {
+  ASSERT_EQ(first_.status, 0) << first_.output;
+  const fs::path out = dir_ / "reanalysed";
+  fs::remove_all(out);
+  fs::copy(dir_ / "out", out, fs::copy_options::recursive);
+  const Invocation r = siloflow("reanalyse '" + out.string() + "'", dir_ / "reanalyse.log");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* point : {"H10_D5", "H10_D6", "H10_D7"}) {
+    for (const char* side : {"dem", "continuum"}) {
+      const auto before = nlohmann::json::parse(read(dir_ / "out" / "points" / point / side / "summary.json"));
+      const auto after = nlohmann::json::parse(read(out / "points" / point / side / "summary.json"));
+      for (const char* key : {"y_t_axis", "sigma_yy_at_y_t_axis"})
+        EXPECT_EQ(after[key], before[key]) << point << " " << side << " " << key;
+      EXPECT_EQ(after["analysis"]["reanalysed_by"], "siloflow reanalyse") << point << " " << side;
+      EXPECT_EQ(after["analysis"]["before"]["y_t_axis"], before["y_t_axis"]);
+      EXPECT_EQ(after["mass_flow_rate"], before["mass_flow_rate"]);  // untouched
+    }
+    EXPECT_TRUE(fs::exists(out / "points" / point / "compare" / "summary.json"));
+  }
+  EXPECT_NE(r.output.find("rerun `siloflow sweep SWEEP`"), std::string::npos) << r.output;
+  const Invocation bad = siloflow("reanalyse '" + (dir_ / "nothing_here").string() + "'", dir_ / "reanalyse_bad.log");
+  EXPECT_EQ(bad.status, 2) << bad.output;
 }
 
 }  // namespace

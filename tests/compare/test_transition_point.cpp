@@ -64,22 +64,52 @@ TEST(TransitionPoint, InterpolationErrorOnlyWithTheExactGradient) {
   EXPECT_DOUBLE_EQ(tp.y_t0, tp.y_t[6]);
 }
 
-TEST(TransitionPoint, FastCellsAtTheTopAreNotACrossing) {
+TEST(TransitionPoint, FastCellsAboveTheGradientRegionAreNotACrossing) {
   FieldSet s = exponential_flow(kEven, true);
   const double reference = find_transition_point(s, kD, kC).y_t0;
-  // A "free surface" band: the top 6 rows exceed the critical value.
-  for (std::size_t j = kEven.ny - 6; j < kEven.ny; ++j) {
-    for (std::size_t i = 0; i < kEven.nx; ++i) s.fields["dvy_dy"].value[kEven.index(i, j)] = 1.0;
+  auto& g = s.fields["dvy_dy"].value;
+  // A "free surface" band (the top 6 rows) and isolated noise spikes in the plug, every 7th row
+  // of every column above y = 40, all above the critical value: the gradient region that starts
+  // at the outlet still ends at the same height.
+  for (std::size_t j = 0; j < kEven.ny; ++j) {
+    for (std::size_t i = 0; i < kEven.nx; ++i) {
+      if (j >= kEven.ny - 6 || (kEven.y_centre(j) > 40 && j % 7 == 0)) g[kEven.index(i, j)] = 1.0;
+    }
   }
   EXPECT_DOUBLE_EQ(find_transition_point(s, kD, kC).y_t0, reference);
-  // A slow top row above the band makes the band's upper edge a crossing; y_max excludes that row.
-  for (std::size_t i = 0; i < kEven.nx; ++i) {
-    s.fields["dvy_dy"].value[kEven.index(i, kEven.ny - 1)] = 0.0;
-  }
-  EXPECT_GT(find_transition_point(s, kD, kC).y_t0, 59.0);
-  EXPECT_DOUBLE_EQ(find_transition_point(s, kD, kC, 59.5).y_t0, reference);
-  // No crossing at all: NaN.
+  // y_max below the crossing: none is found.
+  EXPECT_TRUE(std::isnan(find_transition_point(s, kD, kC, 20.0).y_t0));
+  // No gradient region at the outlet (the outlet cells are below the critical value): NaN.
   EXPECT_TRUE(std::isnan(find_transition_point(s, kD, 10.0).y_t0));
+  // A NaN cell inside the gradient region is skipped, not taken for a crossing.
+  FieldSet t = exponential_flow(kEven, true);
+  for (std::size_t i = 0; i < kEven.nx; ++i) t.fields["dvy_dy"].value[kEven.index(i, 10)] = std::nan("");
+  EXPECT_DOUBLE_EQ(find_transition_point(t, kD, kC).y_t0, reference);
+}
+
+// Delta method: with an independent stderr e on every cell's gradient, a column's crossing at
+// the fraction w between the centres of cells b (below) and a (above) moves by
+// sqrt((1 - w)^2 + w^2) e / |dg/dy|, with |dg/dy| = g / L = c / L at the crossing; the two axis
+// columns of the even grid (x = -0.5, 0.5) average. 3 %: the slope of the exponential changes
+// by 5 % over a cell (0.5 d, L = 10) and the interpolated crossing is 5e-3 d off (above).
+double column_error(double x, const FieldGrid& g, double e) {
+  const double y = crossing(x), u = (y - g.y_centre(0)) / g.dy, w = u - std::floor(u);
+  return std::sqrt((1 - w) * (1 - w) + w * w) * e * kL / kC;
+}
+
+TEST(TransitionPoint, DeltaMethodErrorOfTheAxisValue) {
+  const double e = 1e-4;
+  FieldSet odd = exponential_flow(kOdd, true);
+  odd.fields["dvy_dy"].stderr_value.assign(kOdd.size(), e);
+  const double centred = column_error(0.0, kOdd, e);
+  EXPECT_NEAR(transition_axis_stderr(odd, kC), centred, 0.03 * centred);
+  FieldSet even = exponential_flow(kEven, true);
+  even.fields["dvy_dy"].stderr_value.assign(kEven.size(), e);
+  const double averaged = 0.5 * std::hypot(column_error(-0.5, kEven, e), column_error(0.5, kEven, e));
+  EXPECT_NEAR(transition_axis_stderr(even, kC), averaged, 0.03 * averaged);
+  // Without a stderr field, or without a crossing: NaN.
+  EXPECT_TRUE(std::isnan(transition_axis_stderr(exponential_flow(kEven, true), kC)));
+  EXPECT_TRUE(std::isnan(transition_axis_stderr(even, 10.0)));
 }
 
 TEST(TransitionPoint, SamplesAtTheTransitionAndTheOutlet) {
