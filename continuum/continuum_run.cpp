@@ -242,12 +242,19 @@ void write_outputs(const ContinuumResult& result, const Case& c, const std::file
     const auto& v = bp.at("sigma_yy")[k];
     base.columns[1].push_back(v.is_null() ? nan() : v.get<double>());
   }
+  // y_t(x) and the velocities at it, by the analysis the summary's values come from (on the
+  // solver grid), so that readers of either fields file need not recompute them.
+  const SiloShape shape{c.silo.width, c.silo.orifice, c.silo.fill_height};
+  std::vector<NamedTable> tables{base};
+  if (c.silo.orifice > 0)
+    tables.push_back(transition_table(
+        analyse_silo(result.solver_fields, base.columns[1], shape, c.coarse_graining.critical_gradient)));
   nlohmann::json cg_attrs = attrs;
   cg_attrs["grid"] = "coarse-graining grid (conservative remap of the solver fields)";
-  write_fields_h5(dir / "fields.h5", coarse, cg_attrs, {base});
+  write_fields_h5(dir / "fields.h5", coarse, cg_attrs, tables);
   nlohmann::json sg_attrs = attrs;
   sg_attrs["grid"] = "solver grid (cell-centred)";
-  write_fields_h5(dir / "solver_fields.h5", result.solver_fields, sg_attrs, {base});
+  write_fields_h5(dir / "solver_fields.h5", result.solver_fields, sg_attrs, tables);
   write_file_atomically(dir / "summary.json", result.summary.dump(2) + "\n");
 }
 

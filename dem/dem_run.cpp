@@ -387,12 +387,7 @@ void write_outputs(const std::filesystem::path& out_dir, const Case& c, const En
   std::vector<double> xs;
   for (std::size_t i = 0; i < g.nx; ++i) xs.push_back(g.x_centre(i));
   base.columns = {xs, f.base_stress, f.base_stress_stderr};
-  const SiloAnalysis& a = f.analysis;
-  NamedTable transition{"transition",
-                        {"x", "y_t", "v_y_at_y_t", "v_y_outlet", "sigma_yy_at_y_t"},
-                        {"d", "d", "sqrt(g d)", "sqrt(g d)", "rho g d"},
-                        {a.transition.x, a.transition.y_t, a.vy_at_transition, a.vy_outlet,
-                         a.sigma_yy_at_transition}};
+  const NamedTable transition = transition_table(f.analysis);
   nlohmann::json attributes{{"case", case_to_json(c)}, {"summary", summary}};
   attributes["summary"].erase("per_run");
   write_fields_h5(out_dir / "dem" / "fields.h5", f.fields, attributes, {base, transition});

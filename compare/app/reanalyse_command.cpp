@@ -9,7 +9,7 @@
 // "analysis"; the DEM's jackknife errors cannot be redone (the replicas are not kept), so y_t0's
 // and sigma_yy(y_t0)'s errors become first-order ones from the fields' stderr
 // (analysis_errors_from_fields). The fields files get the new summary in their attributes and
-// the DEM's its new transition table. Every file is rewritten atomically.
+// their new transition table. Every file is rewritten atomically.
 #include "compare/app/commands.hpp"
 
 #include <cmath>
@@ -58,16 +58,22 @@ std::vector<double> column(const silo::NamedTable& t, const std::string& name, c
 }
 
 // Rewrites a fields file with `summary` (without per_run) in its attributes and, if given, a
-// replaced table.
+// table replacing the one of its name (or added, for files written before it existed).
 void rewrite_fields(const fs::path& h5, const nlohmann::json& summary, const silo::NamedTable* replaced) {
   nlohmann::json attrs;
   std::vector<silo::NamedTable> tables;
   const silo::FieldSet f = silo::read_fields_h5(h5, &attrs, &tables);
   attrs["summary"] = summary;
   attrs["summary"].erase("per_run");
-  if (replaced)
+  if (replaced) {
+    bool found = false;
     for (auto& t : tables)
-      if (t.name == replaced->name) t = *replaced;
+      if (t.name == replaced->name) {
+        t = *replaced;
+        found = true;
+      }
+    if (!found) tables.push_back(*replaced);
+  }
   silo::write_fields_h5(h5, f, attrs, tables);
 }
 
@@ -101,11 +107,7 @@ void reanalyse_dem(const fs::path& dir, const silo::Case& c) {
                    {"before", {{"y_t_axis", before.value("y_t_axis", nlohmann::json())},
                                {"y_t_axis_stderr", before.value("y_t_axis_stderr", nlohmann::json())},
                                {"sigma_yy_at_y_t_axis", before.value("sigma_yy_at_y_t_axis", nlohmann::json())}}}};
-  const silo::NamedTable transition{"transition",
-                                    {"x", "y_t", "v_y_at_y_t", "v_y_outlet", "sigma_yy_at_y_t"},
-                                    {"d", "d", "sqrt(g d)", "sqrt(g d)", "rho g d"},
-                                    {a.transition.x, a.transition.y_t, a.vy_at_transition, a.vy_outlet,
-                                     a.sigma_yy_at_transition}};
+  const silo::NamedTable transition = silo::transition_table(a);
   rewrite_fields(h5, s, &transition);
   silo::write_file_atomically(sum_path, s.dump(2) + "\n");
   std::cout << "  " << sum_path.string() << ": " << change(before, s, "y_t_axis") << ", "
@@ -127,8 +129,9 @@ void reanalyse_continuum(const fs::path& dir, const std::string& side, const sil
   s["analysis"] = {{"reanalysed_by", "siloflow reanalyse"}, {"rule", kRule},
                    {"before", {{"y_t_axis", before.value("y_t_axis", nlohmann::json())},
                                {"sigma_yy_at_y_t_axis", before.value("sigma_yy_at_y_t_axis", nlohmann::json())}}}};
-  rewrite_fields(solver, s, nullptr);
-  if (fs::exists(dir / side / "fields.h5")) rewrite_fields(dir / side / "fields.h5", s, nullptr);
+  const silo::NamedTable transition = silo::transition_table(a);
+  rewrite_fields(solver, s, &transition);
+  if (fs::exists(dir / side / "fields.h5")) rewrite_fields(dir / side / "fields.h5", s, &transition);
   silo::write_file_atomically(sum_path, s.dump(2) + "\n");
   std::cout << "  " << sum_path.string() << ": " << change(before, s, "y_t_axis") << ", "
             << change(before, s, "sigma_yy_at_y_t_axis") << "\n";

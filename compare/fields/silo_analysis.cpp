@@ -83,4 +83,11 @@ SiloAnalysisErrors analysis_errors_from_fields(const FieldSet& fs, const SiloAna
   return e;
 }
 
+NamedTable transition_table(const SiloAnalysis& a) {
+  return {"transition",
+          {"x", "y_t", "v_y_at_y_t", "v_y_outlet", "sigma_yy_at_y_t"},
+          {"d", "d", "sqrt(g d)", "sqrt(g d)", "rho g d"},
+          {a.transition.x, a.transition.y_t, a.vy_at_transition, a.vy_outlet, a.sigma_yy_at_transition}};
+}
+
 }  // namespace silo

@@ -5,6 +5,7 @@
 
 #include <vector>
 
+#include "compare/fields/field_io.hpp"
 #include "compare/fields/field_set.hpp"
 #include "compare/fields/transition_point.hpp"
 
@@ -42,6 +43,10 @@ struct SiloAnalysisErrors {
 };
 SiloAnalysisErrors analysis_errors_from_fields(const FieldSet& fs, const SiloAnalysis& a,
                                                const SiloShape& shape, double critical_gradient);
+
+// The /profiles/transition table of a fields file: x, y_t, v_y_at_y_t, v_y_outlet,
+// sigma_yy_at_y_t over the central domain (docs/outputs.md section 2.3).
+NamedTable transition_table(const SiloAnalysis& a);
 
 // Mean of the base profile over |x| in [D/2 + 3, W/2 - 3] (bins by their centres).
 double mean_base_stress(const FieldGrid& grid, const std::vector<double>& base_profile,

@@ -81,15 +81,26 @@ def transition_from_fields(ff: FieldFile, orifice: float, critical: float) -> di
     g = np.abs(g)
     cols = np.nonzero(np.abs(ff.x) < 0.5 * orifice)[0]
     yt = np.full(len(cols), math.nan)
-    for k, i in enumerate(cols):
-        for a in range(ff.ny - 1, 0, -1):  # a above b = a - 1
-            ga, gb = g[a, i], g[a - 1, i]
-            if math.isfinite(ga) and math.isfinite(gb) and ga < critical <= gb:
-                ya, yb = ff.y[a], ff.y[a - 1]
-                yt[k] = ya + (critical - ga) * (yb - ya) / (gb - ga)
-                break
-    out = {"x": ff.x[cols], "y_t": yt}
     outlet = int(np.argmax(ff.y - 0.5 * ff.dy >= -1e-9 * ff.dy))
+    y_max = ff.y[-1] + 0.5 * ff.dy - 3.0  # H - 3: the grid spans [0, H] (silo_analysis.cpp)
+    for k, i in enumerate(cols):
+        # Up from the outlet row to the first drop below the critical value (skipping NaN cells);
+        # an outlet cell already below it means no gradient region.
+        below = None
+        for j in range(outlet, ff.ny):
+            if ff.y[j] > y_max:
+                break
+            gj = g[j, i]
+            if not math.isfinite(gj):
+                continue
+            if below is None and gj < critical:
+                break
+            if below is not None and g[below, i] >= critical > gj:
+                yb, gb = ff.y[below], g[below, i]
+                yt[k] = yb + (critical - gb) * (ff.y[j] - yb) / (gj - gb)
+                break
+            below = j
+    out = {"x": ff.x[cols], "y_t": yt}
 
     def at_yt(name: str) -> np.ndarray:
         data = ff.get(name)
