@@ -213,6 +213,12 @@ TEST_F(SweepRun, ReanalyseReproducesTheRunsOwnAnalysis) {
       EXPECT_EQ(after["mass_flow_rate"], before["mass_flow_rate"]);  // untouched
     }
     EXPECT_TRUE(fs::exists(out / "points" / point / "compare" / "summary.json"));
+    // The continuum writes y_t(x) as the DEM does, so no reader re-derives it.
+    std::vector<silo::NamedTable> tables;
+    (void)silo::read_fields_h5(dir_ / "out" / "points" / point / "continuum" / "fields.h5", nullptr, &tables);
+    bool has_transition = false;
+    for (const auto& t : tables) has_transition = has_transition || (t.name == "transition" && !t.columns[1].empty());
+    EXPECT_TRUE(has_transition) << point;
   }
   EXPECT_NE(r.output.find("rerun `siloflow sweep SWEEP`"), std::string::npos) << r.output;
   const Invocation bad = siloflow("reanalyse '" + (dir_ / "nothing_here").string() + "'", dir_ / "reanalyse_bad.log");
