@@ -45,6 +45,14 @@ struct SharedCalibration {
 SharedCalibration calibrate_on_rank0(const std::vector<std::filesystem::path>& dirs,
                                      const std::filesystem::path& out_dir, int rank, bool mpi_active);
 
+// The point directories sweep.json of SWEEPDIR lists (relative ones resolved against SWEEPDIR).
+// Throws std::runtime_error naming the file when it cannot be read.
+std::vector<std::filesystem::path> sweep_point_dirs(const std::filesystem::path& sweep_dir);
+
+// The result directories a calibration of DIR pools: DIR itself, or the points of a sweep
+// directory (sweep.json). Throws silo::CaseError when DIR is neither.
+std::vector<std::filesystem::path> calibration_dirs(const std::filesystem::path& dir);
+
 // `siloflow reanalyse DIR` (reanalyse_command.cpp): the silo analysis of a result or sweep
 // directory recomputed from its fields files. Returns the exit code; throws silo::CaseError for a
 // directory that is neither kind.

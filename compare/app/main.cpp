@@ -195,8 +195,22 @@ int main(int argc, char** argv) {
   bool no_report = false;
   sweep_cmd->add_flag("--no-report", no_report, "skip report.py (fits and sweep.json are written)");
   std::string calibrate_dir;
-  auto* calibrate_cmd = app.add_subcommand("calibrate", "fit mu(I) to the DEM fields of a result directory");
-  calibrate_cmd->add_option("dir", calibrate_dir, "result directory (with dem/fields.h5)")->required();
+  silo::CalibrationOptions calibration_options;
+  auto* calibrate_cmd = app.add_subcommand(
+      "calibrate", "fit mu(I) to the DEM fields of a result directory, or of a sweep's points pooled");
+  calibrate_cmd->add_option("dir", calibrate_dir, "result directory (with dem/fields.h5) or sweep directory")
+      ->required();
+  calibrate_cmd->add_option("--min-phi", calibration_options.min_phi, "cells need phi above this")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  calibrate_cmd->add_option("--min-pressure", calibration_options.min_pressure, "cells need P above this [rho g d]")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  calibrate_cmd->add_option("--min-I", calibration_options.min_I, "lowest inertial number used")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  calibrate_cmd->add_option("--max-I", calibration_options.max_I, "highest inertial number used")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  calibrate_cmd->add_option("--wall-margin", calibration_options.wall_margin,
+                            "cells closer than this to a side wall or the base are left out [d]")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
   std::string reanalyse_dir;
   auto* reanalyse_cmd = app.add_subcommand(
       "reanalyse", "recompute the transition point and the stresses at it from the fields files of a "
@@ -273,7 +287,11 @@ int main(int argc, char** argv) {
     }
     if (*calibrate_cmd) {
       if (mpi.rank != 0) return 0;
-      const auto r = silo::calibrate_result_dir(calibrate_dir);
+      if (!(calibration_options.min_I < calibration_options.max_I))
+        throw silo::CaseError("command line", "--min-I", "must be below --max-I (" +
+                                                          std::to_string(calibration_options.max_I) + ")");
+      const auto r = silo::calibrate_result_dirs(siloapp::calibration_dirs(calibrate_dir), calibrate_dir,
+                                                 calibration_options);
       std::cout << "calibrate: mu_s " << r.fit.mu_s.value << " +- " << r.fit.mu_s.error << ", mu_2 "
                 << r.fit.mu_2.value << " +- " << r.fit.mu_2.error << ", I0 " << r.fit.I0.value << " +- "
                 << r.fit.I0.error << " (" << r.cells_used << " cells, I in [" << r.fit.I_min << ", "

@@ -167,13 +167,8 @@ void reanalyse_result(const fs::path& dir) {
 int cmd_reanalyse(const std::string& dir_arg) {
   const fs::path dir(dir_arg);
   if (fs::exists(dir / "sweep.json")) {
-    const nlohmann::json sweep = read_json_file(dir / "sweep.json");
-    for (const auto& p : sweep.at("points")) {
-      const fs::path point = fs::path(p.at("dir").get<std::string>()).is_absolute()
-                                 ? fs::path(p.at("dir").get<std::string>())
-                                 : dir / p.at("dir").get<std::string>();
+    for (const fs::path& point : sweep_point_dirs(dir))
       if (fs::exists(point / "case.toml")) reanalyse_result(point);
-    }
     std::cout << "rerun `siloflow sweep SWEEP` (nothing is rerun) to refit and redraw the sweep\n";
     return 0;
   }

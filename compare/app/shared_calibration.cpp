@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "compare/calibration/calibration.hpp"
+#include "compare/case/case_file.hpp"
 
 namespace siloapp {
 
@@ -45,6 +46,14 @@ SharedCalibration calibrate_on_rank0(const std::vector<std::filesystem::path>& d
   out.mu_2 = fit[2];
   out.I0 = fit[3];
   return out;
+}
+
+std::vector<std::filesystem::path> calibration_dirs(const std::filesystem::path& dir) {
+  if (std::filesystem::exists(dir / "sweep.json")) return sweep_point_dirs(dir);
+  if (!std::filesystem::exists(dir / "dem" / "fields.h5"))
+    throw silo::CaseError(dir.string(), "(directory)",
+                          "has neither dem/fields.h5 (a result directory) nor sweep.json (a sweep directory)");
+  return {dir};
 }
 
 }  // namespace siloapp

@@ -281,6 +281,22 @@ bool all_ranks_ok(const std::exception_ptr& failure, const Session& s) {
 
 }  // namespace
 
+std::vector<fs::path> sweep_point_dirs(const fs::path& sweep_dir) {
+  const fs::path file = sweep_dir / "sweep.json";
+  nlohmann::json j;
+  try {
+    j = read_json(file);
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(file.string() + ": cannot parse: " + e.what());
+  }
+  std::vector<fs::path> dirs;
+  for (const auto& p : j.at("points")) {
+    const fs::path d(p.at("dir").get<std::string>());
+    dirs.push_back(d.is_absolute() ? d : sweep_dir / d);
+  }
+  return dirs;
+}
+
 int cmd_sweep(const SweepArgs& a, const Session& s) {
   const silo::SweepSpec spec = silo::load_sweep(a.file, a.overrides);
   const bool calibrated = a.calibrated || spec.calibrated;

@@ -195,6 +195,29 @@ TEST_F(SweepRun, CalibrationThatCannotBeMadeStopsTheSweepNamingIt) {
   EXPECT_FALSE(fs::exists(out / "points" / "H10_D5" / "continuum_calibrated"));
 }
 
+// `siloflow calibrate SWEEPDIR` pools the points like `sweep --calibrated`, and its selection can
+// be narrowed from the command line; an inconsistent selection is an input error.
+TEST_F(SweepRun, CalibrateCommandPoolsASweepWithAChosenSelection) {
+  ASSERT_EQ(first_.status, 0) << first_.output;
+  const fs::path out = copy_with_fields(dir_ / "out", dir_ / "calibrate_cmd",
+                                        [](unsigned k) { return silo::synthetic::synthetic_fields(k); });
+  const Invocation all = siloflow("calibrate '" + out.string() + "'", dir_ / "calibrate_all.log");
+  ASSERT_EQ(all.status, 0) << all.output;
+  const auto wide = nlohmann::json::parse(read(out / "calibration" / "calibration.json"));
+  EXPECT_EQ(wide["sources"].size(), 3u);
+  const Invocation narrow = siloflow("calibrate '" + out.string() + "' --min-I 0.01", dir_ / "calibrate_narrow.log");
+  ASSERT_EQ(narrow.status, 0) << narrow.output;
+  const auto j = nlohmann::json::parse(read(out / "calibration" / "calibration.json"));
+  EXPECT_DOUBLE_EQ(j["selection"]["min_I"].get<double>(), 0.01);
+  EXPECT_LT(j["cells_used"].get<int>(), wide["cells_used"].get<int>());
+  EXPECT_GE(j["I_range"][0].get<double>(), 0.01);
+  const Invocation bad = siloflow("calibrate '" + out.string() + "' --min-I 0.5 --max-I 0.1", dir_ / "calibrate_bad.log");
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--min-I"), std::string::npos) << bad.output;
+  const Invocation none = siloflow("calibrate '" + (dir_ / "nothing_here").string() + "'", dir_ / "calibrate_none.log");
+  EXPECT_EQ(none.status, 2) << none.output;
+}
+
 TEST_F(SweepRun, ReanalyseReproducesTheRunsOwnAnalysis) {
   ASSERT_EQ(first_.status, 0) << first_.output;
   const fs::path out = dir_ / "reanalysed";
