@@ -6,7 +6,10 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+
+#include "compare/calibration/calibration.hpp"
 
 namespace siloapp {
 
@@ -17,6 +20,7 @@ struct SweepArgs {
   bool report = true;
   bool dry_run = false;                // validate and list the points, run nothing, write nothing
   bool calibrated = false;             // also the DEM-calibrated continuum (or the sweep file's key)
+  silo::CalibrationOptions calibration;  // its cell selection
 };
 
 struct Session {
@@ -43,7 +47,13 @@ struct SharedCalibration {
 // the fit gives a mu(I) the continuum cannot use (needs 0 < mu_s < mu_2, I0 > 0). Collective when
 // mpi_active.
 SharedCalibration calibrate_on_rank0(const std::vector<std::filesystem::path>& dirs,
-                                     const std::filesystem::path& out_dir, int rank, bool mpi_active);
+                                     const std::filesystem::path& out_dir, int rank, bool mpi_active,
+                                     const silo::CalibrationOptions& options = {});
+
+// The cell-selection options of a calibration on a command (`prefix` + min-phi, min-pressure,
+// min-I, max-I, wall-margin), and the check that min-I < max-I (silo::CaseError naming the option).
+void add_calibration_options(CLI::App* cmd, silo::CalibrationOptions& o, const std::string& prefix);
+void check_calibration_options(const silo::CalibrationOptions& o, const std::string& prefix);
 
 // The point directories sweep.json of SWEEPDIR lists (relative ones resolved against SWEEPDIR).
 // Throws std::runtime_error naming the file when it cannot be read.

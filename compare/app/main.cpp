@@ -135,8 +135,9 @@ nlohmann::json run_continuum(const silo::Case& c, const std::filesystem::path& d
 // The DEM's mu(I) fit from DIR/dem/fields.h5 (rank 0), into the case's [rheology] on every rank.
 // Returns the note for compare/summary.json. Throws std::runtime_error when it cannot be made or
 // gives parameters the continuum cannot use.
-nlohmann::json apply_calibration(silo::Case& c, const std::filesystem::path& dir, const MpiSession& mpi) {
-  const auto cal = siloapp::calibrate_on_rank0({dir}, dir, mpi.rank, mpi.active);
+nlohmann::json apply_calibration(silo::Case& c, const std::filesystem::path& dir, const MpiSession& mpi,
+                                 const silo::CalibrationOptions& options) {
+  const auto cal = siloapp::calibrate_on_rank0({dir}, dir, mpi.rank, mpi.active, options);
   const nlohmann::json replaced = {{"mu_s", c.rheology.mu_s}, {"mu_2", c.rheology.mu_2}, {"I0", c.rheology.I0}};
   c.rheology.mu_s = cal.mu_s;
   c.rheology.mu_2 = cal.mu_2;
@@ -181,6 +182,8 @@ int main(int argc, char** argv) {
   bool calibrated = false;
   run_cmd->add_flag("--calibrated", calibrated,
                     "run the continuum with the mu(I) calibrated from the DEM's fields (DIR/calibration/)");
+  silo::CalibrationOptions run_calibration;
+  siloapp::add_calibration_options(run_cmd, run_calibration, "calibration-");
   siloapp::SweepArgs sweep_args;
   auto* sweep_cmd = app.add_subcommand("sweep", "run a sweep over orifice sizes and/or fill heights, then fit");
   sweep_cmd->add_option("sweep", sweep_args.file, "sweep file (TOML)")->required();
@@ -194,23 +197,14 @@ int main(int argc, char** argv) {
                       "DEM fields (SWEEPDIR/calibration/, POINT/continuum_calibrated/)");
   bool no_report = false;
   sweep_cmd->add_flag("--no-report", no_report, "skip report.py (fits and sweep.json are written)");
+  siloapp::add_calibration_options(sweep_cmd, sweep_args.calibration, "calibration-");
   std::string calibrate_dir;
   silo::CalibrationOptions calibration_options;
   auto* calibrate_cmd = app.add_subcommand(
       "calibrate", "fit mu(I) to the DEM fields of a result directory, or of a sweep's points pooled");
   calibrate_cmd->add_option("dir", calibrate_dir, "result directory (with dem/fields.h5) or sweep directory")
       ->required();
-  calibrate_cmd->add_option("--min-phi", calibration_options.min_phi, "cells need phi above this")
-      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
-  calibrate_cmd->add_option("--min-pressure", calibration_options.min_pressure, "cells need P above this [rho g d]")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
-  calibrate_cmd->add_option("--min-I", calibration_options.min_I, "lowest inertial number used")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  calibrate_cmd->add_option("--max-I", calibration_options.max_I, "highest inertial number used")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  calibrate_cmd->add_option("--wall-margin", calibration_options.wall_margin,
-                            "cells closer than this to a side wall or the base are left out [d]")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  siloapp::add_calibration_options(calibrate_cmd, calibration_options, "");
   std::string reanalyse_dir;
   auto* reanalyse_cmd = app.add_subcommand(
       "reanalyse", "recompute the transition point and the stresses at it from the fields files of a "
@@ -287,9 +281,7 @@ int main(int argc, char** argv) {
     }
     if (*calibrate_cmd) {
       if (mpi.rank != 0) return 0;
-      if (!(calibration_options.min_I < calibration_options.max_I))
-        throw silo::CaseError("command line", "--min-I", "must be below --max-I (" +
-                                                          std::to_string(calibration_options.max_I) + ")");
+      siloapp::check_calibration_options(calibration_options, "");
       const auto r = silo::calibrate_result_dirs(siloapp::calibration_dirs(calibrate_dir), calibrate_dir,
                                                  calibration_options);
       std::cout << "calibrate: mu_s " << r.fit.mu_s.value << " +- " << r.fit.mu_s.error << ", mu_2 "
@@ -314,12 +306,13 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*run_cmd) {
+      if (calibrated) siloapp::check_calibration_options(run_calibration, "calibration-");
       silo::Case c = load_validated(run_args, true);
       const auto dir = out_dir(run_args, c);
       const auto dem = run_dem(c, dir, run_args, mpi);
       nlohmann::json rheology = {{"source", "the case's [rheology]"}, {"mu_s", c.rheology.mu_s},
                                  {"mu_2", c.rheology.mu_2}, {"I0", c.rheology.I0}};
-      if (calibrated) rheology = apply_calibration(c, dir, mpi);
+      if (calibrated) rheology = apply_calibration(c, dir, mpi, run_calibration);
       nlohmann::json continuum;
       {
         silo::continuum::PetscSession petsc(&petsc_argc, &petsc_argv_ptr);

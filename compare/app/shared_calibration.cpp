@@ -13,13 +13,14 @@
 namespace siloapp {
 
 SharedCalibration calibrate_on_rank0(const std::vector<std::filesystem::path>& dirs,
-                                     const std::filesystem::path& out_dir, int rank, bool mpi_active) {
+                                     const std::filesystem::path& out_dir, int rank, bool mpi_active,
+                                     const silo::CalibrationOptions& options) {
   double fit[4] = {0, 0, 0, 0};  // ok, mu_s, mu_2, I0
   std::string why;
   SharedCalibration out;
   if (rank == 0) {
     try {
-      const auto r = silo::calibrate_result_dirs(dirs, out_dir);
+      const auto r = silo::calibrate_result_dirs(dirs, out_dir, options);
       fit[0] = r.fit.status.converged ? 1 : 0;
       fit[1] = r.fit.mu_s.value;
       fit[2] = r.fit.mu_2.value;
@@ -46,6 +47,26 @@ SharedCalibration calibrate_on_rank0(const std::vector<std::filesystem::path>& d
   out.mu_2 = fit[2];
   out.I0 = fit[3];
   return out;
+}
+
+void add_calibration_options(CLI::App* cmd, silo::CalibrationOptions& o, const std::string& prefix) {
+  cmd->add_option("--" + prefix + "min-phi", o.min_phi, "calibration cells need phi above this")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--" + prefix + "min-pressure", o.min_pressure, "calibration cells need P above this [rho g d]")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--" + prefix + "min-I", o.min_I, "lowest inertial number the calibration uses")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--" + prefix + "max-I", o.max_I, "highest inertial number the calibration uses")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--" + prefix + "wall-margin", o.wall_margin,
+                  "calibration cells closer than this to a side wall or the base are left out [d]")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+}
+
+void check_calibration_options(const silo::CalibrationOptions& o, const std::string& prefix) {
+  if (!(o.min_I < o.max_I))
+    throw silo::CaseError("command line", "--" + prefix + "min-I",
+                          "must be below --" + prefix + "max-I (" + std::to_string(o.max_I) + ")");
 }
 
 std::vector<std::filesystem::path> calibration_dirs(const std::filesystem::path& dir) {

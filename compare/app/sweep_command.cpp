@@ -237,10 +237,11 @@ std::string calibration_source(std::size_t points) {
 // over all points' DEM fields (rank 0, broadcast), then this rank's points solved with it into
 // POINT/continuum_calibrated/, one after another (PETSc is not thread-safe). Returns the
 // calibration for the summaries.
-SharedCalibration run_calibrated_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Session& s) {
+SharedCalibration run_calibrated_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Session& s,
+                                        const silo::CalibrationOptions& options) {
   std::vector<fs::path> dirs;
   for (const auto& p : spec.points) dirs.push_back(sweep_dir / p.dir);
-  const SharedCalibration cal = calibrate_on_rank0(dirs, sweep_dir, s.rank, s.mpi && s.size > 1);
+  const SharedCalibration cal = calibrate_on_rank0(dirs, sweep_dir, s.rank, s.mpi && s.size > 1, options);
   Log log;
   for (std::size_t k = 0; k < spec.points.size(); ++k) {
     if (static_cast<int>(k % static_cast<std::size_t>(s.size)) != s.rank) continue;
@@ -300,6 +301,7 @@ std::vector<fs::path> sweep_point_dirs(const fs::path& sweep_dir) {
 int cmd_sweep(const SweepArgs& a, const Session& s) {
   const silo::SweepSpec spec = silo::load_sweep(a.file, a.overrides);
   const bool calibrated = a.calibrated || spec.calibrated;
+  if (calibrated) check_calibration_options(a.calibration, "calibration-");
   for (const auto& p : spec.points) {
     silo::dem::validate(p.c);
     if (spec.continuum) silo::continuum::validate(p.c);
@@ -347,7 +349,7 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
   std::optional<SharedCalibration> calibration;
   if (calibrated) {
     try {
-      calibration = run_calibrated_points(spec, sweep_dir, s);
+      calibration = run_calibrated_points(spec, sweep_dir, s, a.calibration);
     } catch (...) {
       failure = std::current_exception();
     }

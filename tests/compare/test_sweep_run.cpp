@@ -216,6 +216,13 @@ TEST_F(SweepRun, CalibrateCommandPoolsASweepWithAChosenSelection) {
   EXPECT_NE(bad.output.find("--min-I"), std::string::npos) << bad.output;
   const Invocation none = siloflow("calibrate '" + (dir_ / "nothing_here").string() + "'", dir_ / "calibrate_none.log");
   EXPECT_EQ(none.status, 2) << none.output;
+  // The same selection check for `sweep --calibrated`, before anything is solved or written.
+  const Invocation sweep_bad = siloflow("sweep '" + (dir_ / "tiny.toml").string() + "' --out '" + out.string() +
+                                            "' --calibrated --calibration-min-I 0.5 --calibration-max-I 0.1",
+                                        dir_ / "calibrate_sweep_bad.log");
+  EXPECT_EQ(sweep_bad.status, 2) << sweep_bad.output;
+  EXPECT_NE(sweep_bad.output.find("--calibration-min-I"), std::string::npos) << sweep_bad.output;
+  EXPECT_FALSE(fs::exists(out / "points" / "H10_D5" / "continuum_calibrated"));
 }
 
 TEST_F(SweepRun, ReanalyseReproducesTheRunsOwnAnalysis) {
