@@ -13,7 +13,6 @@
 #include "compare/app/commands.hpp"
 
 #include <cmath>
-#include <fstream>
 #include <iostream>
 #include <sstream>
 
@@ -21,6 +20,7 @@
 #include "compare/fields/field_io.hpp"
 #include "compare/fields/silo_analysis.hpp"
 #include "compare/io/atomic_file.hpp"
+#include "compare/io/json_file.hpp"
 #include "compare/side_by_side.hpp"
 
 namespace siloapp {
@@ -32,15 +32,6 @@ namespace {
 constexpr const char* kRule =
     "transition point scanned up from the outlet row (compare/fields/transition_point.hpp, "
     "docs/physics.md section 7)";
-
-nlohmann::json read_json_file(const fs::path& p) {
-  std::ifstream in(p);
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(p.string() + ": cannot parse: " + e.what());
-  }
-}
 
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
@@ -57,24 +48,33 @@ std::vector<double> column(const silo::NamedTable& t, const std::string& name, c
   throw std::runtime_error(file.string() + ": table '" + t.name + "' has no column '" + name + "'");
 }
 
-// Rewrites a fields file with `summary` (without per_run) in its attributes and, if given, a
-// table replacing the one of its name (or added, for files written before it existed).
-void rewrite_fields(const fs::path& h5, const nlohmann::json& summary, const silo::NamedTable* replaced) {
+// A fields file as read, to be written back with a new summary and transition table.
+struct FieldsFile {
+  fs::path path;
+  silo::FieldSet fields;
   nlohmann::json attrs;
   std::vector<silo::NamedTable> tables;
-  const silo::FieldSet f = silo::read_fields_h5(h5, &attrs, &tables);
-  attrs["summary"] = summary;
-  attrs["summary"].erase("per_run");
-  if (replaced) {
-    bool found = false;
-    for (auto& t : tables)
-      if (t.name == replaced->name) {
-        t = *replaced;
-        found = true;
-      }
-    if (!found) tables.push_back(*replaced);
-  }
-  silo::write_fields_h5(h5, f, attrs, tables);
+};
+
+FieldsFile read_fields_file(const fs::path& path) {
+  FieldsFile f{path, {}, {}, {}};
+  f.fields = silo::read_fields_h5(path, &f.attrs, &f.tables);
+  return f;
+}
+
+// Writes the file back with `summary` (without per_run) in its attributes and `transition`
+// replacing the table of its name (or added, for files written before the continuum had one).
+void write_back(FieldsFile& f, const nlohmann::json& summary, const silo::NamedTable& transition) {
+  f.attrs["summary"] = summary;
+  f.attrs["summary"].erase("per_run");
+  bool found = false;
+  for (auto& t : f.tables)
+    if (t.name == transition.name) {
+      t = transition;
+      found = true;
+    }
+  if (!found) f.tables.push_back(transition);
+  silo::write_fields_h5(f.path, f.fields, f.attrs, f.tables);
 }
 
 std::string change(const nlohmann::json& before, const nlohmann::json& after, const char* key) {
@@ -83,55 +83,42 @@ std::string change(const nlohmann::json& before, const nlohmann::json& after, co
   return s.str();
 }
 
-void reanalyse_dem(const fs::path& dir, const silo::Case& c) {
-  const fs::path h5 = dir / "dem" / "fields.h5", sum_path = dir / "dem" / "summary.json";
-  nlohmann::json attrs;
-  std::vector<silo::NamedTable> tables;
-  const silo::FieldSet f = silo::read_fields_h5(h5, &attrs, &tables);
-  const std::vector<double> base = column(table(tables, "base_stress", h5), "sigma_yy", h5);
+nlohmann::json old_value(const nlohmann::json& j, const char* key) { return j.value(key, nlohmann::json()); }
+
+// One side of a result: analysed from `analysed` (the file its summary was computed from: the
+// DEM's fields.h5, the continuum's solver_fields.h5), every fields file of the side rewritten. The
+// DEM side also gets first-order errors and its phi_bulk (whose region starts above y_t0).
+void reanalyse_side(const fs::path& dir, const std::string& side, const std::string& analysed,
+                    const silo::Case& c) {
+  const bool dem = side == "dem";
+  const fs::path sum_path = dir / side / "summary.json";
+  std::vector<FieldsFile> files{read_fields_file(dir / side / analysed)};
+  if (!dem && fs::exists(dir / side / "fields.h5")) files.push_back(read_fields_file(dir / side / "fields.h5"));
+  const FieldsFile& src = files.front();
+  const std::vector<double> base = column(table(src.tables, "base_stress", src.path), "sigma_yy", src.path);
   const silo::SiloShape shape{c.silo.width, c.silo.orifice, c.silo.fill_height};
   const double critical = c.coarse_graining.critical_gradient;
-  const silo::SiloAnalysis a = silo::analyse_silo(f, base, shape, critical);
-  const silo::SiloAnalysisErrors e = silo::analysis_errors_from_fields(f, a, shape, critical);
-  nlohmann::json s = read_json_file(sum_path);
-  const nlohmann::json before = s;
-  s["y_t_axis"] = num(a.y_t_axis);
-  s["y_t_axis_stderr"] = num(e.y_t_axis);
-  s["sigma_yy_at_y_t_axis"] = num(a.sigma_yy_at_y_t_axis);
-  s["sigma_yy_at_y_t_axis_stderr"] = num(e.sigma_yy_at_y_t_axis);
-  s["phi_bulk"] = num(a.phi_bulk);  // its region starts above y_t0; its stderr is kept
-  s["analysis"] = {{"reanalysed_by", "siloflow reanalyse"}, {"rule", kRule},
-                   {"errors", "y_t_axis and sigma_yy_at_y_t_axis: first order from the fields' stderr "
-                              "(the jackknife needs the replicas, which are not kept); the other errors "
-                              "as the run wrote them"},
-                   {"before", {{"y_t_axis", before.value("y_t_axis", nlohmann::json())},
-                               {"y_t_axis_stderr", before.value("y_t_axis_stderr", nlohmann::json())},
-                               {"sigma_yy_at_y_t_axis", before.value("sigma_yy_at_y_t_axis", nlohmann::json())}}}};
-  const silo::NamedTable transition = silo::transition_table(a);
-  rewrite_fields(h5, s, &transition);
-  silo::write_file_atomically(sum_path, s.dump(2) + "\n");
-  std::cout << "  " << sum_path.string() << ": " << change(before, s, "y_t_axis") << ", "
-            << change(before, s, "sigma_yy_at_y_t_axis") << "\n";
-}
-
-void reanalyse_continuum(const fs::path& dir, const std::string& side, const silo::Case& c) {
-  const fs::path solver = dir / side / "solver_fields.h5", sum_path = dir / side / "summary.json";
-  nlohmann::json attrs;
-  std::vector<silo::NamedTable> tables;
-  const silo::FieldSet f = silo::read_fields_h5(solver, &attrs, &tables);
-  const std::vector<double> base = column(table(tables, "base_stress", solver), "sigma_yy", solver);
-  const silo::SiloShape shape{c.silo.width, c.silo.orifice, c.silo.fill_height};
-  const silo::SiloAnalysis a = silo::analyse_silo(f, base, shape, c.coarse_graining.critical_gradient);
-  nlohmann::json s = read_json_file(sum_path);
+  const silo::SiloAnalysis a = silo::analyse_silo(src.fields, base, shape, critical);
+  nlohmann::json s = silo::read_json_file(sum_path);
   const nlohmann::json before = s;
   s["y_t_axis"] = num(a.y_t_axis);
   s["sigma_yy_at_y_t_axis"] = num(a.sigma_yy_at_y_t_axis);
-  s["analysis"] = {{"reanalysed_by", "siloflow reanalyse"}, {"rule", kRule},
-                   {"before", {{"y_t_axis", before.value("y_t_axis", nlohmann::json())},
-                               {"sigma_yy_at_y_t_axis", before.value("sigma_yy_at_y_t_axis", nlohmann::json())}}}};
+  nlohmann::json was = {{"y_t_axis", old_value(before, "y_t_axis")},
+                        {"sigma_yy_at_y_t_axis", old_value(before, "sigma_yy_at_y_t_axis")}};
+  s["analysis"] = {{"reanalysed_by", "siloflow reanalyse"}, {"rule", kRule}};
+  if (dem) {
+    const silo::SiloAnalysisErrors e = silo::analysis_errors_from_fields(src.fields, a, shape, critical);
+    s["y_t_axis_stderr"] = num(e.y_t_axis);
+    s["sigma_yy_at_y_t_axis_stderr"] = num(e.sigma_yy_at_y_t_axis);
+    s["phi_bulk"] = num(a.phi_bulk);  // its stderr is kept
+    was["y_t_axis_stderr"] = old_value(before, "y_t_axis_stderr");
+    s["analysis"]["errors"] = "y_t_axis and sigma_yy_at_y_t_axis: first order from the fields' stderr (the "
+                              "jackknife needs the replicas, which are not kept); the other errors as the "
+                              "run wrote them";
+  }
+  s["analysis"]["before"] = was;
   const silo::NamedTable transition = silo::transition_table(a);
-  rewrite_fields(solver, s, &transition);
-  if (fs::exists(dir / side / "fields.h5")) rewrite_fields(dir / side / "fields.h5", s, &transition);
+  for (FieldsFile& f : files) write_back(f, s, transition);
   silo::write_file_atomically(sum_path, s.dump(2) + "\n");
   std::cout << "  " << sum_path.string() << ": " << change(before, s, "y_t_axis") << ", "
             << change(before, s, "sigma_yy_at_y_t_axis") << "\n";
@@ -148,15 +135,15 @@ void reanalyse_result(const fs::path& dir) {
     return;
   }
   const bool dem = fs::exists(dir / "dem" / "fields.h5") && fs::exists(dir / "dem" / "summary.json");
-  if (dem) reanalyse_dem(dir, c);
+  if (dem) reanalyse_side(dir, "dem", "fields.h5", c);
   for (const char* side : {"continuum", "continuum_calibrated"})
     if (fs::exists(dir / side / "solver_fields.h5") && fs::exists(dir / side / "summary.json"))
-      reanalyse_continuum(dir, side, c);
+      reanalyse_side(dir, side, "solver_fields.h5", c);
   const fs::path cmp = dir / "compare" / "summary.json";
   if (dem && fs::exists(cmp) && fs::exists(dir / "continuum" / "summary.json")) {
-    const nlohmann::json old = read_json_file(cmp);
-    nlohmann::json j = silo::compare_summaries(read_json_file(dir / "dem" / "summary.json"),
-                                               read_json_file(dir / "continuum" / "summary.json"));
+    const nlohmann::json old = silo::read_json_file(cmp);
+    nlohmann::json j = silo::compare_summaries(silo::read_json_file(dir / "dem" / "summary.json"),
+                                               silo::read_json_file(dir / "continuum" / "summary.json"));
     if (old.contains("rheology")) j["rheology"] = old["rheology"];
     silo::write_file_atomically(cmp, j.dump(2) + "\n");
   }

@@ -30,6 +30,7 @@
 
 #include "compare/case/case_file.hpp"
 #include "compare/io/atomic_file.hpp"
+#include "compare/io/json_file.hpp"
 #include "compare/io/progress.hpp"
 #include "compare/side_by_side.hpp"
 #include "compare/sweep/sweep_file.hpp"
@@ -50,11 +51,6 @@ std::string read_text(const fs::path& p) {
   return s.str();
 }
 
-nlohmann::json read_json(const fs::path& p) {
-  std::ifstream in(p);
-  return nlohmann::json::parse(in);
-}
-
 bool dem_done(const fs::path& dir) { return fs::exists(dir / "dem" / "summary.json"); }
 bool continuum_done(const fs::path& dir) { return fs::exists(dir / "continuum" / "summary.json"); }
 
@@ -68,8 +64,8 @@ nlohmann::json rheology_note(const silo::Case& c, const std::string& source) {
 
 // The point's compare/summary.json from its two summaries.
 void compare_point(const fs::path& dir, const silo::Case& c) {
-  auto cmp = silo::compare_summaries(read_json(dir / "dem" / "summary.json"),
-                                     read_json(dir / "continuum" / "summary.json"));
+  auto cmp = silo::compare_summaries(silo::read_json_file(dir / "dem" / "summary.json"),
+                                     silo::read_json_file(dir / "continuum" / "summary.json"));
   cmp["rheology"] = rheology_note(c, "the case's [rheology]");
   silo::write_file_atomically(dir / "compare" / "summary.json", cmp.dump(2) + "\n");
 }
@@ -222,7 +218,7 @@ void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Sw
 bool calibrated_done(const fs::path& dir, const SharedCalibration& cal) {
   const fs::path f = dir / "continuum_calibrated" / "summary.json";
   if (!fs::exists(f)) return false;
-  const auto j = read_json(f);
+  const auto j = silo::read_json_file(f);
   if (!j.contains("rheology")) return false;
   const auto& r = j["rheology"];
   return r.value("mu_s", -1.0) == cal.mu_s && r.value("mu_2", -1.0) == cal.mu_2 && r.value("I0", -1.0) == cal.I0;
@@ -283,13 +279,7 @@ bool all_ranks_ok(const std::exception_ptr& failure, const Session& s) {
 }  // namespace
 
 std::vector<fs::path> sweep_point_dirs(const fs::path& sweep_dir) {
-  const fs::path file = sweep_dir / "sweep.json";
-  nlohmann::json j;
-  try {
-    j = read_json(file);
-  } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(file.string() + ": cannot parse: " + e.what());
-  }
+  const nlohmann::json j = silo::read_json_file(sweep_dir / "sweep.json");
   std::vector<fs::path> dirs;
   for (const auto& p : j.at("points")) {
     const fs::path d(p.at("dir").get<std::string>());

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from plotkit import Figure, fmt, plt, save
-from siloflow_io import num, value_err
+from siloflow_io import value_err
 
 FILE = "fig_mu_of_I.png"
 
@@ -85,8 +85,7 @@ def fig_mu_of_I(cal_dir: Path, calibration: dict | None, literature: dict | None
     if all(math.isfinite(v) for v in fit):
         ax.plot(grid, mu_of_I(grid, *fit), "C3-", lw=2, zorder=6,
                 label=f"fit: mu_s {fmt(fit[0], 3)}, mu_2 {fmt(fit[1], 3)}, I0 {fmt(fit[2], 3)}")
-    lit = [num((literature or {}).get(k)) if not isinstance((literature or {}).get(k), dict)
-           else value_err(literature, k)[0] for k in ("mu_s", "mu_2", "I0")]
+    lit = [value_err(literature, k)[0] for k in ("mu_s", "mu_2", "I0")]  # numbers or {value}
     if all(math.isfinite(v) for v in lit):
         ax.plot(grid, mu_of_I(grid, *lit), "C0--", lw=1.5, zorder=6,
                 label=f"case: mu_s {fmt(lit[0], 3)}, mu_2 {fmt(lit[1], 3)}, I0 {fmt(lit[2], 3)}")

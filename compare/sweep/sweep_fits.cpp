@@ -13,6 +13,7 @@
 #include "compare/fields/field_io.hpp"
 #include "compare/fields/silo_analysis.hpp"
 #include "compare/fits/fits.hpp"
+#include "compare/io/json_file.hpp"
 #include "compare/side_by_side.hpp"
 
 namespace silo {
@@ -313,12 +314,7 @@ SweepPointResult load_sweep_point(const std::filesystem::path& point_dir, double
     SweepSide& s = side_of(p, name);
     const auto summary = point_dir / name / "summary.json";
     if (!std::filesystem::exists(summary)) continue;
-    std::ifstream in(summary);
-    try {
-      s.summary = nlohmann::json::parse(in);
-    } catch (const nlohmann::json::exception& e) {
-      throw std::runtime_error(summary.string() + ": cannot parse: " + e.what());
-    }
+    s.summary = read_json_file(summary);
     s.present = true;
     read_profiles(point_dir / name / "fields.h5", s, orifice, fill_height, width, critical_gradient);
   }
