@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <limits>
 #include <locale>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -482,6 +483,15 @@ std::string xdmf_text(const std::string& h5_file_name, const FieldSet& fs) {
   return x.str();
 }
 
+// Every HDF5 call of the process goes through this lock: Debian's libhdf5-openmpi is not built
+// thread-safe (H5is_library_threadsafe is false), and a sweep writes fields files from its DEM
+// worker threads while the main thread writes the continuum's. SilenceHdf5Errors also swaps the
+// library's global error handler.
+std::mutex& hdf5_mutex() {
+  static std::mutex m;
+  return m;
+}
+
 }  // namespace
 
 std::filesystem::path xdmf_path_for(const std::filesystem::path& h5_path) {
@@ -498,6 +508,7 @@ void write_fields_h5(const std::filesystem::path& h5_path, const FieldSet& fs,
   const std::string metadata =
       attributes.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   produce_file_atomically(h5_path, [&](const std::filesystem::path& tmp) {
+    const std::lock_guard lock(hdf5_mutex());
     write_h5(tmp, h5_path.string(), fs, metadata, extra_tables);
   });
   write_file_atomically(xdmf_path_for(h5_path), xdmf_text(h5_path.filename().string(), fs));
@@ -505,6 +516,7 @@ void write_fields_h5(const std::filesystem::path& h5_path, const FieldSet& fs,
 
 FieldSet read_fields_h5(const std::filesystem::path& h5_path, nlohmann::json* attributes,
                         std::vector<NamedTable>* tables) {
+  const std::lock_guard lock(hdf5_mutex());
   const SilenceHdf5Errors silence;
   const Checker c(h5_path.string());
   auto file = c.id(H5Fopen(h5_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose,

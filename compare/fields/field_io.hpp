@@ -35,6 +35,9 @@ struct NamedTable {
   std::vector<std::vector<double>> columns;  // one per column, all of the same length
 };
 
+// Both functions may be called from several threads: the HDF5 calls are serialised by one
+// process-wide lock (the Debian HDF5 is not thread-safe).
+//
 // Writes h5_path atomically (temporary file, then rename) and then <stem>.xmf beside it, also
 // atomically. Throws std::invalid_argument for an inconsistent FieldSet or table (wrong sizes, names
 // that are empty or contain '/', a "<name>_stderr" clash) and std::runtime_error naming the file and
