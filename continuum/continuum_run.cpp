@@ -120,8 +120,10 @@ void validate(const Case& c) {
 
 namespace {
 
-// One solve of a validated case at its cell size.
-ContinuumResult run_one(const Case& c, std::ostream& progress) {
+// One solve of a validated case at its cell size, from `initial` (a steady state on another grid)
+// when given; the solver's own state into *state when asked.
+ContinuumResult run_one(const Case& c, std::ostream& progress, std::shared_ptr<const SolverOutput> initial = nullptr,
+                        std::shared_ptr<const SolverOutput>* state = nullptr) {
   SolverConfig cfg;
   cfg.h = c.continuum.cell_size;
   cfg.nx = static_cast<int>(cells_along(c.silo.width, cfg.h));
@@ -147,6 +149,7 @@ ContinuumResult run_one(const Case& c, std::ostream& progress) {
   // fail with a zero pivot here (measured on the smoke silo), while serial SuperLU works. The
   // transient solver keeps PETSc's domain decomposition.
   if (c.continuum.solver == "steady") cfg.self_comm = true;
+  cfg.initial = std::move(initial);
 
   std::vector<std::pair<std::string, std::string>> opts(c.petsc_options.begin(), c.petsc_options.end());
   const auto inserted = insert_petsc_options(opts);
@@ -158,6 +161,7 @@ ContinuumResult run_one(const Case& c, std::ostream& progress) {
     throw;
   }
   clear_petsc_options(inserted);
+  if (state) *state = std::make_shared<const SolverOutput>(o);
 
   ContinuumResult res;
   FieldSet& fs = res.solver_fields;
@@ -269,24 +273,31 @@ void explain_grid_error_nulls(ContinuumResult& res, const std::string& unavailab
 
 ContinuumResult run(const Case& c, std::ostream& progress) {
   validate(c);
-  ContinuumResult res = run_one(c, progress);
   if (!c.continuum.grid_error) {
+    ContinuumResult res = run_one(c, progress);
     res.summary["grid_error"] = grid_error_unavailable("continuum.grid_error = false");
     explain_grid_error_nulls(res, "continuum.grid_error = false");
     return res;
   }
   const std::string obstacle = coarse_grid_obstacle(c);
   if (!obstacle.empty()) {
+    ContinuumResult res = run_one(c, progress);
     progress << "warning: no discretisation error estimate: " << obstacle << "\n";
     res.summary["grid_error"] = grid_error_unavailable(obstacle);
     explain_grid_error_nulls(res, obstacle);
     return res;
   }
+  // The coarse grid first: the steady solver starts the case's grid from its solution (grid
+  // sequencing, docs/continuum-numerics.md section 13), which saves the iterations from rest.
   const Case coarse = coarse_grid_case(c);
-  progress << "continuum: the same case at cell size " << coarse.continuum.cell_size
-           << " for the discretisation error (continuum.grid_error)\n";
-  const ContinuumResult r2 = run_one(coarse, progress);
+  progress << "continuum: the case at cell size " << coarse.continuum.cell_size
+           << " first, for the discretisation error (continuum.grid_error) and as the starting state\n";
+  std::shared_ptr<const SolverOutput> coarse_state;
+  const ContinuumResult r2 = run_one(coarse, progress, nullptr, &coarse_state);
+  const bool sequence = c.continuum.solver == "steady" && r2.summary.at("converged").get<bool>();
+  ContinuumResult res = run_one(c, progress, sequence ? coarse_state : nullptr);
   res.summary["grid_error"] = grid_error_from(res.summary, r2.summary);
+  res.summary["grid_error"]["fine_solve_started_from"] = sequence ? "the coarse-grid solution" : "rest";
   explain_grid_error_nulls(res, "");
   if (!r2.summary.at("converged").get<bool>())
     progress << "warning: the coarse-grid solve (cell size " << coarse.continuum.cell_size

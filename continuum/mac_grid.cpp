@@ -158,8 +158,32 @@ double cell_shear_stress(const MacGrid& c, Arr a, Arr p, Arr e, PetscInt i, Pets
   return std::sqrt(eta_c * eta_c * n2 + txy * txy);
 }
 
-// eta at (gammadot, p) and the fluidity g (NaN for local models) by the case's model, or by the
-// pointwise mu(I) of cfg.rheology when no model is set (the transient solver, the tests).
+VertexMeans vertex_means(const MacGrid& c, Arr a, Arr p, Arr gl, PetscInt i, PetscInt j) {
+  const bool compressible = c.cfg.model && c.cfg.model->compressible();
+  VertexMeans m;
+  for (PetscInt dj = -1; dj < 1; ++dj)
+    for (PetscInt di = -1; di < 1; ++di)
+      if (c.cell_exists(i + di, j + dj)) {
+        m.normal2 += cell_normal2(c, a, i + di, j + dj) - (compressible ? cell_div2(c, a, i + di, j + dj) : 0.0);
+        m.p += p[j + dj][i + di][c.sP];
+        m.g += gl[j + dj][i + di][c.sP];
+        ++m.count;
+      }
+  m.normal2 /= m.count;
+  m.p /= m.count;
+  m.g /= m.count;
+  return m;
+}
+
+PetscErrorCode refresh_state(MacGrid& c) {
+  PetscFunctionBeginUser;
+  PetscCall(DMLocalToGlobal(c.dmV, c.Ul, INSERT_VALUES, c.U));
+  PetscCall(DMGlobalToLocal(c.dmV, c.U, INSERT_VALUES, c.Ul));
+  PetscCall(DMLocalToGlobal(c.dmP, c.Pl, INSERT_VALUES, c.P));
+  PetscCall(DMGlobalToLocal(c.dmP, c.P, INSERT_VALUES, c.Pl));
+  PetscFunctionReturn(0);
+}
+
 double point_viscosity(const MacGrid& c, double gd, double p, double g) {
   return c.cfg.model ? c.cfg.model->viscosity(gd, p, g) : eta_eff(c.cfg.rheology, gd, p);
 }
@@ -175,7 +199,6 @@ PetscErrorCode compute_coefficients(MacGrid& c) {
   PetscCall(DMStagVecGetArray(c.dmC, c.Cl, &e));
   PetscCall(DMStagVecGetArray(c.dmP, c.Phil, &phi));
   PetscCall(DMStagVecGetArray(c.dmP, c.Zl, &z));
-  auto div2 = [&](PetscInt i, PetscInt j) { return compressible ? cell_div2(c, a, i, j) : 0.0; };
   for (PetscInt j = c.ys; j < c.ys + c.ym; ++j)
     for (PetscInt i = c.xs; i < c.xs + c.xm; ++i) {
       const double gd = cell_shear_rate(c, a, p, e, i, j);
@@ -191,20 +214,8 @@ PetscErrorCode compute_coefficients(MacGrid& c) {
   for (PetscInt j = c.ys; j < c.ys + c.ym + c.ey; ++j)
     for (PetscInt i = c.xs; i < c.xs + c.xm + c.ex; ++i) {
       const double s = vertex_shear(c, a, p, e, i, j);
-      double n2 = 0, pv = 0, gv = 0;
-      int count = 0;
-      for (PetscInt dj = -1; dj < 1; ++dj)
-        for (PetscInt di = -1; di < 1; ++di)
-          if (c.cell_exists(i + di, j + dj)) {
-            n2 += cell_normal2(c, a, i + di, j + dj) - div2(i + di, j + dj);
-            pv += p[j + dj][i + di][c.sP];
-            gv += gl[j + dj][i + di][c.sP];
-            ++count;
-          }
-      n2 /= count;
-      pv /= count;
-      gv /= count;
-      e[j][i][c.sEv] = point_viscosity(c, std::sqrt(std::max(0.0, n2) + s * s), pv, gv);
+      const VertexMeans m = vertex_means(c, a, p, gl, i, j);
+      e[j][i][c.sEv] = point_viscosity(c, std::sqrt(std::max(0.0, m.normal2) + s * s), m.p, m.g);
     }
   PetscCall(DMStagVecRestoreArray(c.dmP, c.Zl, &z));
   PetscCall(DMStagVecRestoreArray(c.dmP, c.Phil, &phi));

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cmath>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -36,6 +37,8 @@ struct MacGrid {
   // eta (div u) 1, zero for incompressible models (compute_coefficients).
   Vec Zl = nullptr;
   Mat L = nullptr;  // viscous operator div(2 eta D(u)) on dmV
+  // The Newton tangent (viscous_tangent.hpp) differentiates the wall traction in u_t and p_w too.
+  bool newton_walls = true;
 
   bool periodic() const { return cfg.periodic_x; }
   // Normal-velocity faces on the side walls (Dirichlet u = 0).
@@ -52,11 +55,13 @@ struct MacGrid {
 };
 
 // One matrix row under construction: stencil columns; wall normal faces are 0 and their columns
-// are dropped.
-struct Row {
+// are dropped. Capacity N: 24 for the Picard operators, more for the Newton tangent (whose rows
+// repeat columns; DMStagMatSetValuesStencil with ADD_VALUES sums repeated columns).
+template <int N>
+struct RowN {
   const MacGrid* c;
-  DMStagStencil col[24];
-  PetscScalar val[24];
+  DMStagStencil col[N];
+  PetscScalar val[N];
   PetscInt n = 0;
   void add_u(PetscInt i, PetscInt j, double w) {
     if (c->u_wall(i)) return;
@@ -68,6 +73,7 @@ struct Row {
   }
   void add_p(PetscInt i, PetscInt j, double w) { push(DMSTAG_ELEMENT, i, j, w); }
   void push(DMStagStencilLocation loc, PetscInt i, PetscInt j, double w) {
+    if (n >= N) throw std::logic_error("mac::RowN: row capacity exceeded");
     col[n].loc = loc;
     col[n].i = i;
     col[n].j = j;
@@ -77,6 +83,7 @@ struct Row {
     ++n;
   }
 };
+using Row = RowN<24>;
 
 double van_leer(double a, double b);
 // Reconstructed value at a flux point: c the upwind node, up upstream of it, down downstream.
@@ -110,6 +117,22 @@ PetscErrorCode refresh_cells(MacGrid& c, Vec local);
 // velocity is ut (lagged) and wall pressure pw: the wall law's (continuum/wall_law.hpp), never above
 // the no-slip 2 eta_v / h.
 double wall_beta(const MacGrid& c, double eta_v, double ut, double pw);
+
+// eta at (gammadot, p) and fluidity g (NaN for local models): the case's model, or the pointwise
+// mu(I) of cfg.rheology when no model is set (the transient solver, the tests).
+double point_viscosity(const MacGrid& c, double gd, double p, double g);
+
+// Means over the cells around vertex (i, j) (those that exist) of the normal strain-rate part
+// 2 Dxx^2 + 2 Dyy^2 (- (div u)^2 for a compressible model), of p and of the fluidity g: what the
+// vertex viscosity eta_v is computed from.
+struct VertexMeans {
+  double normal2 = 0, p = 0, g = 0;
+  int count = 0;
+};
+VertexMeans vertex_means(const MacGrid& c, Arr a, Arr p, Arr gl, PetscInt i, PetscInt j);
+
+// Ghost refresh of Ul and Pl (and U, P) after their owned entries were written.
+PetscErrorCode refresh_state(MacGrid& c);
 
 // DMs, vectors and L (collective). destroy_grid frees what create_grid made.
 PetscErrorCode create_grid(MacGrid& c);

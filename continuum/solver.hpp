@@ -46,6 +46,9 @@ struct SolverConfig {
   // most max_picard_iterations iterations.
   double picard_tolerance = 1e-4;
   int max_picard_iterations = 600;
+  // A steady state of the same silo on another grid (the coarse grid of continuum.grid_error) to
+  // start from, interpolated bilinearly onto this grid; null: start from rest (steady solver only).
+  std::shared_ptr<const struct SolverOutput> initial;
 };
 
 // Everything gathered onto every rank. Cell arrays: index j * nx + i. Faces: u_faces[j * nux + i]

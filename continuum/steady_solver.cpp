@@ -26,6 +26,7 @@
 #include "continuum/anderson.hpp"
 #include "continuum/fluidity.hpp"
 #include "continuum/mac_grid.hpp"
+#include "continuum/viscous_tangent.hpp"
 
 namespace silo::continuum {
 
@@ -40,6 +41,8 @@ struct SteadyCtx : MacGrid {
   Vec F = nullptr, LU = nullptr, LUl = nullptr;  // f_E(u) and L u on dmV
   Mat A = nullptr;
   KSP ksp = nullptr;
+  double newton_alpha = 1.0;     // weight of the viscous tangent in the iteration matrix
+  bool newton_pressure = true;   // with its d eta / d p columns
 };
 
 PetscErrorCode create(SteadyCtx& c) {
@@ -61,6 +64,8 @@ PetscErrorCode create(SteadyCtx& c) {
   PetscCall(DMCreateLocalVector(c.dmV, &c.LUl));
   PetscCall(DMSetMatrixPreallocateOnly(c.dmS, PETSC_TRUE));
   PetscCall(DMCreateMatrix(c.dmS, &c.A));
+  // The upwind switches and the Newton tangent add entries the first assembly did not have.
+  PetscCall(MatSetOption(c.A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
   PetscCall(KSPCreate(c.comm, &c.ksp));
   PetscCall(KSPSetOptionsPrefix(c.ksp, "steady_"));
   PetscCall(KSPSetOperators(c.ksp, c.A, c.A));
@@ -115,10 +120,51 @@ PetscErrorCode unpack(SteadyCtx& c) {
   PetscCall(DMStagVecRestoreArray(c.dmP, c.Pl, &p));
   PetscCall(DMStagVecRestoreArray(c.dmV, c.Ul, &a));
   PetscCall(DMStagVecRestoreArrayRead(c.dmS, c.Xl, &x));
-  PetscCall(DMLocalToGlobal(c.dmV, c.Ul, INSERT_VALUES, c.U));
-  PetscCall(DMGlobalToLocal(c.dmV, c.U, INSERT_VALUES, c.Ul));
-  PetscCall(DMLocalToGlobal(c.dmP, c.Pl, INSERT_VALUES, c.P));
-  PetscCall(DMGlobalToLocal(c.dmP, c.P, INSERT_VALUES, c.Pl));
+  PetscCall(refresh_state(c));
+  PetscFunctionReturn(0);
+}
+
+// Bilinear interpolation of samples v[jy * mx + ix] at (ox + ix H, oy + jy H), clamped to the
+// samples' extent (the silo's walls and base are sample lines of both grids).
+double bilinear(const std::vector<double>& v, int mx, int my, double ox, double oy, double H, double x, double y) {
+  const double fx = std::clamp((x - ox) / H, 0.0, static_cast<double>(mx - 1));
+  const double fy = std::clamp((y - oy) / H, 0.0, static_cast<double>(my - 1));
+  const int ix = std::min(static_cast<int>(fx), std::max(0, mx - 2)), iy = std::min(static_cast<int>(fy), std::max(0, my - 2));
+  const int ix1 = std::min(ix + 1, mx - 1), iy1 = std::min(iy + 1, my - 1);
+  const double tx = fx - ix, ty = fy - iy;
+  auto at = [&](int a, int b) { return v[static_cast<std::size_t>(b) * static_cast<std::size_t>(mx) + static_cast<std::size_t>(a)]; };
+  return (1 - ty) * ((1 - tx) * at(ix, iy) + tx * at(ix1, iy)) + ty * ((1 - tx) * at(ix, iy1) + tx * at(ix1, iy1));
+}
+
+// U, P (and the nonlocal model's fluidity) interpolated from a steady state on another grid of the
+// same silo (SolverConfig::initial); wall faces and closed base faces stay 0.
+PetscErrorCode start_from(SteadyCtx& c, const SolverOutput& s) {
+  PetscFunctionBeginUser;
+  const double h = c.cfg.h, H = s.h;
+  Arr a, p, g;
+  PetscCall(DMStagVecGetArray(c.dmV, c.Ul, &a));
+  PetscCall(DMStagVecGetArray(c.dmP, c.Pl, &p));
+  PetscCall(DMStagVecGetArray(c.dmP, c.Gl, &g));
+  const bool fluidity = c.cfg.model && c.cfg.model->nonlocal() && s.fluidity.size() == s.p.size();
+  for (PetscInt j = c.ys; j < c.ys + c.ym + c.ey; ++j)
+    for (PetscInt i = c.xs; i < c.xs + c.xm + c.ex; ++i) {
+      const double xf = c.cfg.x0 + static_cast<double>(i) * h, yf = c.cfg.y0 + static_cast<double>(j) * h;
+      const double xc = xf + 0.5 * h, yc = yf + 0.5 * h;
+      if (j < c.ys + c.ym)
+        a[j][i][c.sU] = c.u_wall(i) ? 0.0 : bilinear(s.u_faces, s.nux, s.ny, s.x0, s.y0 + 0.5 * H, H, xf, yc);
+      if (i < c.xs + c.xm)
+        a[j][i][c.sV] = (j == 0 && !c.base_open(i)) ? 0.0
+                                                     : bilinear(s.v_faces, s.nx, s.ny + 1, s.x0 + 0.5 * H, s.y0, H, xc, yf);
+      if (i < c.xs + c.xm && j < c.ys + c.ym) {
+        p[j][i][c.sP] = bilinear(s.p, s.nx, s.ny, s.x0 + 0.5 * H, s.y0 + 0.5 * H, H, xc, yc);
+        if (fluidity) g[j][i][c.sP] = bilinear(s.fluidity, s.nx, s.ny, s.x0 + 0.5 * H, s.y0 + 0.5 * H, H, xc, yc);
+      }
+    }
+  PetscCall(DMStagVecRestoreArray(c.dmP, c.Gl, &g));
+  PetscCall(DMStagVecRestoreArray(c.dmP, c.Pl, &p));
+  PetscCall(DMStagVecRestoreArray(c.dmV, c.Ul, &a));
+  PetscCall(refresh_state(c));
+  PetscCall(refresh_cells(c, c.Gl));
   PetscFunctionReturn(0);
 }
 
@@ -291,13 +337,16 @@ PetscErrorCode update_fluidity(SteadyCtx& c, FluiditySolver& solver, double rela
 }
 
 // The iteration matrix of the header comment at the current U, P, eta (rows of dmS).
-PetscErrorCode assemble_iteration_matrix(SteadyCtx& c, double dtau) {
+// With `newton`, plus the viscous tangent (viscous_tangent.hpp): Newton's matrix for the viscous
+// part, Picard's for the rest.
+PetscErrorCode assemble_iteration_matrix(SteadyCtx& c, double dtau, bool newton) {
   PetscFunctionBeginUser;
   const double h = c.cfg.h;
   const PetscInt nx = c.cfg.nx, ny = c.cfg.ny;
   const bool per = c.periodic();
   PetscCall(MatZeroEntries(c.A));
   PetscCall(add_viscous_rows(c, c.dmS, c.A, -1.0));
+  if (newton) PetscCall(add_viscous_tangent_rows(c, c.dmS, c.A, -c.newton_alpha, c.newton_pressure));
   Arr a, phi;
   PetscCall(DMStagVecGetArrayRead(c.dmV, c.Ul, &a));
   PetscCall(DMStagVecGetArrayRead(c.dmP, c.Phil, &phi));
@@ -404,11 +453,13 @@ struct Settings {
   double dtau0 = 1e12;      // first pseudo-time step [sqrt(d/g)] (default: none, plain Picard)
   double growth = 1.5;      // dtau_{k+1} = growth dtau_k ...
   double dtau_max = 1e12;   // ... up to this (effectively a plain Picard step)
-  PetscInt refactor = 5;    // factorise the iteration matrix every this many iterations
+  PetscInt refactor = 10;   // factorise the iteration matrix every this many iterations
   PetscInt max_linear = 40; // and whenever a reused factorisation needed more Krylov iterations
   PetscInt anderson = 3;    // depth of the Anderson mixing of the Picard iterates (0: none)
   double relax_phi = 1.0;   // under-relaxation of the compressible model's Phi(I) per iteration
   double relax_g = 0.1;     // and of the nonlocal model's fluidity (section 10 of the numerics doc)
+  PetscBool newton = PETSC_FALSE;  // the viscous Newton tangent (section 13) once du/u < newton_switch
+  double newton_switch = 1e-2;
   bool profile = false;
 };
 
@@ -427,6 +478,16 @@ PetscErrorCode read_settings(SteadyCtx& c, Settings& s) {
   if (set) s.refactor = std::max<PetscInt>(1, n);
   PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-steady_refactor_iterations", &n, &set));
   if (set) s.max_linear = n;
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-steady_newton", &s.newton, &set));
+  PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_newton_switch", &r, &set));
+  if (set) s.newton_switch = r;
+  PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_newton_alpha", &r, &set));
+  if (set) c.newton_alpha = r;
+  PetscBool pb = PETSC_TRUE;
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-steady_newton_pressure", &pb, &set));
+  if (set) c.newton_pressure = pb;
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-steady_newton_walls", &pb, &set));
+  if (set) c.newton_walls = pb;
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_relax_phi", &r, &set));
   if (set) s.relax_phi = r;
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_relax_fluidity", &r, &set));
@@ -478,7 +539,9 @@ PetscErrorCode describe(SteadyCtx& c, SolverOutput& o, const Settings& s) {
                                    {"steady_refactor_iterations", num(static_cast<double>(s.max_linear))},
                                    {"steady_anderson_depth", num(static_cast<double>(s.anderson))},
                                    {"steady_relax_phi", num(s.relax_phi)},
-                                   {"steady_relax_fluidity", num(s.relax_g)}});
+                                   {"steady_relax_fluidity", num(s.relax_g)},
+                                   {"steady_newton", s.newton ? "true" : "false"},
+                                   {"steady_newton_switch", num(s.newton_switch)}});
   char* all = nullptr;
   PetscCall(PetscOptionsGetAll(nullptr, &all));
   PetscCallCXX(o.options_database = all ? all : "");
@@ -498,16 +561,18 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
   const auto clock0 = std::chrono::steady_clock::now();
   // Defaults below the case and the command line: a sparse direct factorisation with partial
   // pivoting of the coupled saddle-point matrix (the zero pressure block rules out PETSc's own LU;
-  // SuperLU in serial, MUMPS on several ranks), reused as the preconditioner of GMRES over
-  // -steady_refactor_every iterations. MUMPS (and SuperLU_dist) fail on this matrix with a zero
+  // UMFPACK in serial, 1.4x faster than SuperLU on the demo at h = 0.5 (docs/performance.md), MUMPS
+  // on several ranks), reused as the preconditioner of GMRES over -steady_refactor_every
+  // iterations; GMRES to 1e-4 (an inexact Picard step: 1e-9 cost twice as much for the same
+  // iterates to the Picard tolerance). MUMPS (and SuperLU_dist) fail on this matrix with a zero
   // pivot (KSP reason -11, the smoke silo): continuum::run therefore solves on PETSC_COMM_SELF.
   int nranks = 1;
   MPI_Comm_size(cfg.self_comm ? PETSC_COMM_SELF : PETSC_COMM_WORLD, &nranks);
   const auto defaults = insert_petsc_options({{"steady_ksp_type", "gmres"},
-                                              {"steady_ksp_rtol", "1e-9"},
+                                              {"steady_ksp_rtol", "1e-4"},
                                               {"steady_ksp_max_it", "200"},
                                               {"steady_pc_type", "lu"},
-                                              {"steady_pc_factor_mat_solver_type", nranks > 1 ? "mumps" : "superlu"}});
+                                              {"steady_pc_factor_mat_solver_type", nranks > 1 ? "mumps" : "umfpack"}});
   SteadyCtx c;
   c.cfg = cfg;
   c.comm = cfg.self_comm ? PETSC_COMM_SELF : PETSC_COMM_WORLD;
@@ -519,6 +584,13 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
     clear_petsc_options(defaults);
     check(read_settings(c, s), "read_settings");
     check(init_state(c), "init_state");
+    std::unique_ptr<FluiditySolver> fluidity;
+    if (cfg.model && cfg.model->nonlocal()) {
+      fluidity = std::make_unique<FluiditySolver>(
+          FluidityGrid{cfg.nx, cfg.ny, cfg.h, cfg.x0, cfg.y0, cfg.periodic_x, cfg.orifice_half, true});
+      check(VecSet(c.Gl, 0.0), "VecSet");
+    }
+    if (cfg.initial) check(start_from(c, *cfg.initial), "start_from");
     check(pack(c), "pack");
     int rank = 0;
     MPI_Comm_rank(c.comm, &rank);
@@ -545,13 +617,8 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
     } phi_guard{&phi_old}, z_guard{&z_old};
     // max |target - current| of the relaxed field (phi, or g / max g) in the last iteration
     double field_change = 0;
-    std::unique_ptr<FluiditySolver> fluidity;
-    if (cfg.model && cfg.model->nonlocal()) {
-      fluidity = std::make_unique<FluiditySolver>(
-          FluidityGrid{cfg.nx, cfg.ny, cfg.h, cfg.x0, cfg.y0, cfg.periodic_x, cfg.orifice_half, true});
-      check(VecSet(c.Gl, 0.0), "VecSet");
-    }
     Residual res;
+    bool newton = false;  // the tangent is on (Settings::newton and du/u below newton_switch)
     for (int k = 1; k <= cfg.max_picard_iterations; ++k) {
       auto tick = std::chrono::steady_clock::now();
       auto lap = [&tick]() {
@@ -579,7 +646,7 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
       check(residual(c, res), "residual");
       t_coef += lap();
       const bool refactor = since_factor == 0 || since_factor >= s.refactor;
-      check(assemble_iteration_matrix(c, dtau), "assemble_iteration_matrix");
+      check(assemble_iteration_matrix(c, dtau, newton), "assemble_iteration_matrix");
       check(KSPSetReusePreconditioner(c.ksp, refactor ? PETSC_FALSE : PETSC_TRUE), "KSPSetReusePreconditioner");
       t_asm += lap();
       check(KSPSolve(c.ksp, c.R, c.dX), "KSPSolve");
@@ -615,7 +682,11 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
         check(VecGetLocalSize(c.X, &n), "VecGetLocalSize");
         check(VecGetArray(c.X, &x), "VecGetArray");
         check(VecGetArrayRead(c.R, &g), "VecGetArrayRead");
-        mixer.mix(x, g, static_cast<std::size_t>(n));
+        // Newton steps are taken as they are: mixing them with Picard iterates slows them down.
+        if (newton)
+          std::copy(g, g + n, x);
+        else
+          mixer.mix(x, g, static_cast<std::size_t>(n));
         check(VecRestoreArrayRead(c.R, &g), "VecRestoreArrayRead");
         check(VecRestoreArray(c.X, &x), "VecRestoreArray");
       }
@@ -654,12 +725,13 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
         char line[256];
         std::snprintf(line, sizeof line,
                       "continuum steady iteration %4d dtau %.2e  Q %.6e  dQ/Q %.2e  du/u %.2e  field %.1e  residual %.2e  "
-                      "krylov %lld%s\n",
+                      "krylov %lld%s%s\n",
                       k, dtau, q, o.steadiness, o.du_dt_rel, field_change, res.momentum, static_cast<long long>(its),
-                      refactor ? " (factorised)" : "");
+                      refactor ? " (factorised)" : "", newton ? " newton" : "");
         progress << line << std::flush;
       }
       dtau = std::min(s.dtau_max, dtau * s.growth);
+      if (s.newton && k > 2 && o.du_dt_rel < s.newton_switch) newton = true;
       if (done) {
         o.converged = true;
         break;

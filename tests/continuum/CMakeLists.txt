@@ -18,3 +18,5 @@ siloflow_add_test(continuum_steady_verify_test SOURCES steady_verify_test.cpp pe
                   LIBS silo::continuum NO_GTEST_MAIN TIMEOUT 300)
 siloflow_add_test(continuum_model_verify_test SOURCES model_verify_test.cpp petsc_main.cpp LABELS verify
                   LIBS silo::continuum NO_GTEST_MAIN TIMEOUT 300)
+siloflow_add_test(continuum_viscous_tangent_test SOURCES viscous_tangent_test.cpp petsc_main.cpp LABELS unit
+                  LIBS silo::continuum NO_GTEST_MAIN TIMEOUT 120)
