@@ -41,7 +41,7 @@ struct SteadyCtx : MacGrid {
   Vec F = nullptr, LU = nullptr, LUl = nullptr;  // f_E(u) and L u on dmV
   Mat A = nullptr;
   KSP ksp = nullptr;
-  double newton_alpha = 1.0;     // weight of the viscous tangent in the iteration matrix
+  double newton_alpha = 0.7;     // weight of the viscous tangent (alpha = 1 diverges: section 13)
   bool newton_pressure = true;   // with its d eta / d p columns
 };
 

@@ -2,8 +2,10 @@
 // rheology model with the steady solver on the demo silo (W 40, D 14, H 50) at cell size 0.5 and
 // 0.25 and on the H = 250, D = 14 silo at 0.5, and the transient solver on the demo at 0.5 as the
 // baseline. Writes OUT/bench_continuum.json after every run (a partial file survives an
-// interruption). Without the discretisation-error solve (continuum.grid_error = false): the times
-// are those of one solve at the cell size named.
+// interruption). Steady runs go the way a user's run goes (continuum.grid_error = true): the solve
+// at 2h first, then the case's grid started from it (docs/continuum-numerics.md section 13); the
+// wall time is the whole run, both solves included. The "_from_rest" runs solve the case's grid
+// alone from rest (continuum.grid_error = false), the comparison for the sequencing.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -31,6 +33,7 @@ const std::vector<std::string> kModels{"mu_of_I", "mu_of_I_phi_of_I", "nonlocal"
 struct BenchRun {
   std::string name, case_file, solver, model;
   double cell_size, target_seconds;  // target: NaN = baseline, no target
+  bool sequenced = true;             // continuum.grid_error: the 2h solve first, then h from it
 };
 
 std::vector<BenchRun> bench_runs(const std::vector<std::string>& models, bool transient) {
@@ -39,7 +42,10 @@ std::vector<BenchRun> bench_runs(const std::vector<std::string>& models, bool tr
   std::vector<BenchRun> runs;
   // Cheapest first, so that an interrupted benchmark has the most runs.
   for (const auto& m : models) runs.push_back({"demo_h0.5_" + m, demo, "steady", m, 0.5, 3});
-  if (transient) runs.push_back({"demo_h0.5_transient_mu_of_I", demo, "transient", "mu_of_I", 0.5, std::nan("")});
+  for (const auto& m : models)
+    runs.push_back({"demo_h0.5_" + m + "_from_rest", demo, "steady", m, 0.5, std::nan(""), false});
+  if (transient)
+    runs.push_back({"demo_h0.5_transient_mu_of_I", demo, "transient", "mu_of_I", 0.5, std::nan(""), false});
   for (const auto& m : models) runs.push_back({"h250_d14_h0.5_" + m, tall, "steady", m, 0.5, 20});
   for (const auto& m : models) runs.push_back({"demo_h0.25_" + m, demo, "steady", m, 0.25, 30});
   return runs;
@@ -93,7 +99,8 @@ int cmd_bench_continuum(const BenchContinuumArgs& args) {
   nlohmann::json out;
   out["machine_start"] = machine();
   out["command"] = "siloflow bench-continuum";
-  out["note"] = "wall: around silo::continuum::run (one solve, continuum.grid_error = false), one MPI rank";
+  out["note"] = "wall: around silo::continuum::run, one MPI rank; sequenced runs (continuum.grid_error = true) "
+                "include the solve at 2h that starts the case's grid, _from_rest runs solve the case's grid alone";
   out["runs"] = nlohmann::json::array();
   std::cout << std::left << std::setw(34) << "run" << std::right << std::setw(10) << "wall [s]" << std::setw(9)
             << "target" << std::setw(8) << "iters" << std::setw(6) << "conv" << std::setw(10) << "m_f"
@@ -104,7 +111,7 @@ int cmd_bench_continuum(const BenchContinuumArgs& args) {
     cs << std::setprecision(17) << r.cell_size;
     const silo::Case c = silo::load_case(
         r.case_file, {"continuum.cell_size=" + cs.str(), "continuum.solver=" + r.solver, "rheology.model=" + r.model,
-                      "continuum.grid_error=false"});
+                      std::string("continuum.grid_error=") + (r.sequenced ? "true" : "false")});
     std::ostringstream progress;
     const auto t0 = std::chrono::steady_clock::now();
     const auto res = silo::continuum::run(c, progress);
@@ -122,6 +129,13 @@ int cmd_bench_continuum(const BenchContinuumArgs& args) {
     j["model"] = r.model;
     j["wall_seconds"] = wall;
     j["solver_wall_seconds"] = s.at("wall_seconds");
+    j["sequenced"] = r.sequenced;
+    if (r.sequenced && s.contains("grid_error") && s.at("grid_error").contains("coarse_wall_seconds")) {
+      const auto& g = s.at("grid_error");
+      j["coarse_solver_wall_seconds"] = g.at("coarse_wall_seconds");
+      j["coarse_iterations"] = g.at("coarse_steps");
+      j["fine_solve_started_from"] = g.value("fine_solve_started_from", "");
+    }
     j["target_seconds"] = num(r.target_seconds);
     j["within_target"] = std::isfinite(r.target_seconds) ? nlohmann::json(wall <= r.target_seconds) : nullptr;
     j["iterations"] = s.at("steps");
