@@ -54,8 +54,8 @@ std::string read_text(const fs::path& p) {
 bool dem_done(const fs::path& dir) { return fs::exists(dir / "dem" / "summary.json"); }
 bool continuum_done(const fs::path& dir) { return fs::exists(dir / "continuum" / "summary.json"); }
 
-bool point_done(const fs::path& dir, bool continuum) {
-  return dem_done(dir) && (!continuum || continuum_done(dir));
+bool point_done(const fs::path& dir, const silo::SweepSpec& spec) {
+  return (!spec.dem || dem_done(dir)) && (!spec.continuum || continuum_done(dir));
 }
 
 nlohmann::json rheology_note(const silo::Case& c, const std::string& source) {
@@ -77,6 +77,7 @@ nlohmann::json listing(const silo::SweepSpec& spec, const fs::path& sweep_dir, b
   j["base_case"] = fs::absolute(spec.base).lexically_normal().string();
   j["set"] = spec.set;
   j["continuum"] = spec.continuum;
+  j["dem"] = spec.dem;
   j["calibrated"] = calibrated;  // POINT/continuum_calibrated/ and calibration/ (sweep --calibrated)
   j["orifice"] = spec.orifice;
   j["fill_height"] = spec.fill_height;
@@ -84,7 +85,7 @@ nlohmann::json listing(const silo::SweepSpec& spec, const fs::path& sweep_dir, b
   j["points"] = nlohmann::json::array();
   for (const auto& p : spec.points)
     j["points"].push_back({{"orifice", p.orifice}, {"fill_height", p.fill_height}, {"dir", p.dir},
-                           {"done", point_done(sweep_dir / p.dir, spec.continuum)}});
+                           {"done", point_done(sweep_dir / p.dir, spec)}});
   return j;
 }
 
@@ -151,9 +152,9 @@ void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Sw
   for (std::size_t k = 0; k < spec.points.size(); ++k) {
     if (static_cast<int>(k % static_cast<std::size_t>(s.size)) != s.rank) continue;
     const fs::path dir = sweep_dir / spec.points[k].dir;
-    if (!dem_done(dir)) dem_pending.push_back(k);
+    if (spec.dem && !dem_done(dir)) dem_pending.push_back(k);
     if (spec.continuum && !continuum_done(dir)) cont_pending.push_back(k);
-    if (!dem_done(dir) || (spec.continuum && !continuum_done(dir)))
+    if (!point_done(dir, spec))
       if (!fs::exists(dir / "case.toml"))
         silo::write_file_atomically(dir / "case.toml", silo::case_to_toml(spec.points[k].c));
   }
@@ -301,6 +302,9 @@ std::vector<fs::path> sweep_point_dirs(const fs::path& sweep_dir) {
 int cmd_sweep(const SweepArgs& a, const Session& s) {
   const silo::SweepSpec spec = silo::load_sweep(a.file, a.overrides);
   const bool calibrated = a.calibrated || spec.calibrated;
+  if (calibrated && !spec.dem)
+    throw silo::CaseError(spec.file.string(), "--calibrated",
+                          "the calibration needs the DEM's fields: not with sweep.dem = false");
   if (calibrated) check_calibration_options(a.calibration, "calibration-");
   for (const auto& p : spec.points) {
     silo::dem::validate(p.c);
@@ -319,14 +323,15 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
     std::size_t done = 0;
     for (std::size_t k = 0; k < spec.points.size(); ++k) {
       const auto& p = spec.points[k];
-      const bool d = point_done(sweep_dir / p.dir, spec.continuum);
+      const bool d = point_done(sweep_dir / p.dir, spec);
       done += d ? 1 : 0;
       std::cout << (sweep_dir / p.dir).string() << "  H = " << p.fill_height << ", D = " << p.orifice
                 << ", " << p.c.dem.runs << " run(s)" << (s.size > 1 ? ", rank " + std::to_string(k % static_cast<std::size_t>(s.size)) : "")
                 << (d ? "  done" : "  to run") << "\n";
     }
     std::cout << "sweep '" << spec.file.string() << "' is valid: " << spec.points.size() << " point(s), "
-              << done << " done; continuum " << (spec.continuum ? "on" : "off") << "; calibrated continuum "
+              << done << " done; DEM " << (spec.dem ? "on" : "off") << "; continuum " << (spec.continuum ? "on" : "off")
+              << "; calibrated continuum "
               << (calibrated ? "on" : "off") << "\n";
     return 0;
   }

@@ -109,16 +109,24 @@ SweepSpec parse_sweep(const std::string& toml_text, const std::filesystem::path&
       auto v = node.value_exact<bool>();
       if (!v) throw CaseError(origin, full, "expected a boolean, got " + node_kind(node));
       s.continuum = *v;
+    } else if (key == "dem") {
+      auto v = node.value_exact<bool>();
+      if (!v) throw CaseError(origin, full, "expected a boolean, got " + node_kind(node));
+      s.dem = *v;
     } else if (key == "calibrated") {
       auto v = node.value_exact<bool>();
       if (!v) throw CaseError(origin, full, "expected a boolean, got " + node_kind(node));
       s.calibrated = *v;
     } else {
       throw CaseError(origin, full, "unknown key in section [sweep] (allowed: base, orifice, "
-                                    "fill_height, set, continuum, calibrated)");
+                                    "fill_height, set, continuum, dem, calibrated)");
     }
   }
   if (!have_base) throw CaseError(origin, "sweep.base", "missing: the base case file is required");
+  if (!s.dem && !s.continuum)
+    throw CaseError(origin, "sweep.dem", "dem = false with continuum = false leaves nothing to run");
+  if (!s.dem && s.calibrated)
+    throw CaseError(origin, "sweep.calibrated", "the calibration needs the DEM's fields: not with dem = false");
   if (s.orifice.empty() && s.fill_height.empty())
     throw CaseError(origin, "sweep.orifice", "a sweep needs an orifice and/or a fill_height list");
 

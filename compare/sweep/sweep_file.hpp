@@ -6,6 +6,8 @@
 //   fill_height = [50, 100]      # H [d]; optional (default: the base case's H)
 //   set = ["dem.runs=5"]         # optional "section.key=value" overrides for every point
 //   continuum = true             # optional: run the continuum side too (default true)
+//   dem = true                   # optional: run the DEM side (default true; false: a continuum-only
+//                                # sweep, e.g. a rheology model's C', k and K on their own)
 //   calibrated = false           # optional: also the continuum with the mu(I) calibrated from the
 //                                # sweep's pooled DEM fields (default false; `sweep --calibrated`)
 //
@@ -35,6 +37,7 @@ struct SweepSpec {
   std::vector<double> orifice, fill_height;  // as listed (one value each if not listed: the base's)
   std::vector<std::string> set;        // overrides applied to every point
   bool continuum = true;
+  bool dem = true;
   bool calibrated = false;
   std::vector<SweepPoint> points;      // fill height major, orifice minor, in the listed order
 };

@@ -60,7 +60,15 @@ TEST_F(SweepFile, OneListTakesTheOtherValueFromTheBase) {
   const auto s = parse_sweep("[sweep]\nbase = \"../cases/base.toml\"\nfill_height = [50, 100, 150]\n", file());
   ASSERT_EQ(s.points.size(), 3u);
   EXPECT_TRUE(s.continuum);
+  EXPECT_TRUE(s.dem);
   for (const auto& p : s.points) EXPECT_DOUBLE_EQ(p.orifice, 14);
+}
+
+TEST_F(SweepFile, ContinuumOnlySweep) {
+  const auto s = parse_sweep("[sweep]\nbase = \"../cases/base.toml\"\norifice = [9, 10]\ndem = false\n", file());
+  EXPECT_FALSE(s.dem);
+  EXPECT_TRUE(s.continuum);
+  EXPECT_EQ(s.points.size(), 2u);
 }
 
 TEST_F(SweepFile, InvalidInputNamesTheFileAndTheKey) {
@@ -72,6 +80,9 @@ TEST_F(SweepFile, InvalidInputNamesTheFileAndTheKey) {
   expect_error(base + "fill_height = [50, 50]\n", "sweep.fill_height[1]");     // repeated
   expect_error(base + "fill_height = [-5]\n", "sweep.fill_height[0]");         // out of range
   expect_error(base + "orifice = [9]\ncontinuum = 1\n", "sweep.continuum");    // wrong type
+  expect_error(base + "orifice = [9]\ndem = \"no\"\n", "sweep.dem");            // wrong type
+  expect_error(base + "orifice = [9]\ndem = false\ncontinuum = false\n", "sweep.dem");  // nothing to run
+  expect_error(base + "orifice = [9]\ndem = false\ncalibrated = true\n", "sweep.calibrated");  // needs the DEM
   expect_error(base + "orifice = [9]\nset = \"dem.runs=2\"\n", "sweep.set");   // not an array
   expect_error(base + "orifice = [9]\nset = [\"dem.rnus=2\"]\n", "sweep.set"); // unknown case key
   expect_error(base, "sweep.orifice");                                         // nothing swept
