@@ -3,6 +3,7 @@
 #include <cmath>
 #include <string>
 
+#include "compare/fields/outlet_profile.hpp"
 #include "compare/io/provenance.hpp"
 
 namespace silo {
@@ -53,10 +54,74 @@ nlohmann::json compare_summaries(const nlohmann::json& dem, const nlohmann::json
                                 std::nan(""), e);
     out[key]["continuum"]["discretisation_error"] = number_or_null(e);  // null too: every summary has the key
   }
+  out["outlet"] = compare_outlets(dem, continuum);
   out["provenance"] = provenance_json();
-  explain_nulls(out, comparison_null_reasons("the warnings of dem/summary.json",
-                                             "the warnings of continuum/summary.json", true));
+  std::vector<NullReason> reasons = outlet_comparison_null_reasons(dem, continuum);
+  for (NullReason& r : comparison_null_reasons("the warnings of dem/summary.json",
+                                               "the warnings of continuum/summary.json", true))
+    reasons.push_back(std::move(r));
+  explain_nulls(out, reasons);
   return out;
+}
+
+namespace {
+
+const nlohmann::json& outlet_of(const nlohmann::json& summary) {
+  static const nlohmann::json none = nlohmann::json::object();
+  return summary.is_object() && summary.contains("outlet") && summary.at("outlet").is_object() ? summary.at("outlet")
+                                                                                              : none;
+}
+
+// {value, stderr} of a ratio c / d whose error is the DEM's alone: first order, |r| e_d / |d|.
+nlohmann::json ratio_entry(double c, double d, double d_stderr) {
+  const double r = c / d;
+  return {{"value", number_or_null(r)}, {"stderr", number_or_null(std::fabs(r) * d_stderr / std::fabs(d))}};
+}
+
+}  // namespace
+
+nlohmann::json compare_outlets(const nlohmann::json& dem, const nlohmann::json& continuum) {
+  const nlohmann::json& d = outlet_of(dem);
+  const nlohmann::json& c = outlet_of(continuum);
+  nlohmann::json out;
+  out["definition"] = kOutletDefinition;
+  out["profiles"] = "/profiles/outlet of dem/fields.h5 and continuum/fields.h5";
+  const auto val = [](const nlohmann::json& j, const std::string& key) { return number_or_nan(j, key); };
+  for (const char* key : kOutletQuantities)
+    out[key] = compare_quantity(val(d, key), val(d, std::string(key) + "_stderr"), val(c, key), std::nan(""));
+  const double qd = val(d, "flux"), qc = val(c, "flux");
+  const double pd = val(d, "phi_flux_weighted"), pc = val(c, "phi_flux_weighted");
+  const double vd = val(d, "velocity_integral"), vc = val(c, "velocity_integral");
+  // Q = phi_Q V on each side, so Q_c / Q_d = (phi_Q,c / phi_Q,d) (V_c / V_d) exactly.
+  out["decomposition"] = {
+      {"flux_ratio", ratio_entry(qc, qd, val(d, "flux_stderr"))},
+      {"density_factor", ratio_entry(pc, pd, val(d, "phi_flux_weighted_stderr"))},
+      {"velocity_factor", ratio_entry(vc, vd, val(d, "velocity_integral_stderr"))},
+      {"product_minus_flux_ratio", number_or_null((pc / pd) * (vc / vd) - qc / qd)},
+      {"definition",
+       "flux_ratio = Q_c / Q_d = density_factor x velocity_factor; density_factor = phi_flux_weighted_c / "
+       "phi_flux_weighted_d; velocity_factor = velocity_integral_c / velocity_integral_d (= v_y_mean_c / "
+       "v_y_mean_d: the same columns); stderr: first order from the DEM's jackknife error alone (the "
+       "continuum is deterministic), the three not independent; product_minus_flux_ratio: round-off"}};
+  return out;
+}
+
+std::vector<NullReason> outlet_comparison_null_reasons(const nlohmann::json& dem, const nlohmann::json& continuum) {
+  std::vector<NullReason> r;
+  const auto missing = [](const nlohmann::json& s, const std::string& file) {
+    return outlet_of(s).empty() ? file + " has no \"outlet\" object (written by a siloflow before the outlet "
+                                         "profiles: rerun that side)"
+                                : std::string();
+  };
+  const std::string md = missing(dem, "dem/summary.json"), mc = missing(continuum, "continuum/summary.json");
+  if (!md.empty()) r.push_back({"outlet.*.dem.*", md});
+  if (!mc.empty()) r.push_back({"outlet.*.continuum.value", mc});
+  const std::string either = !md.empty() ? md : mc;
+  if (!either.empty()) r.push_back({"outlet.*", either});
+  r.push_back({"outlet.decomposition.*.stderr", "the DEM side has no standard error of that integral, or the value is null"});
+  r.push_back({"outlet.decomposition.*", "a ratio needs both sides' integrals (see the warnings of dem/summary.json "
+                                         "and continuum/summary.json) and a DEM value other than 0"});
+  return r;
 }
 
 std::vector<NullReason> comparison_null_reasons(const std::string& dem_source,

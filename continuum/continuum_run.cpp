@@ -11,6 +11,7 @@
 #include "compare/case/case_file.hpp"
 #include "compare/fields/derived_fields.hpp"
 #include "compare/fields/field_io.hpp"
+#include "compare/fields/outlet_profile.hpp"
 #include "compare/fields/silo_analysis.hpp"
 #include "compare/io/atomic_file.hpp"
 #include "continuum/grid_error.hpp"
@@ -341,13 +342,28 @@ void write_outputs(const ContinuumResult& result, const Case& c, const std::file
   if (c.silo.orifice > 0)
     tables.push_back(transition_table(
         analyse_silo(result.solver_fields, base.columns[1], shape, c.coarse_graining.critical_gradient)));
+  // phi, v_y and phi v_y across the orifice in the outlet row of the coarse-graining grid, the
+  // DEM's rule on the DEM's grid (compare/fields/outlet_profile.hpp); an incompressible model's
+  // phi is its uniform bulk density. Into fields.h5 and the summary's "outlet" (not the solver
+  // grid's file: the table belongs to the coarse grid).
+  const OutletProfile outlet =
+      outlet_profile(coarse, c.silo.orifice, result.summary.value("bulk_density", nan()),
+                     "uniform: the incompressible model's bulk_density rho_b / rho");
+  const OutletIntegrals outlet_q = outlet_integrals(outlet);
+  nlohmann::json summary = result.summary;
+  summary["outlet"] = outlet_summary(outlet, outlet_q, nullptr);
+  explain_nulls(summary, outlet_null_reasons(outlet, outlet_q));
+  attrs["outlet"] = summary["outlet"];
+  attrs["warnings"] = summary["warnings"];
+  std::vector<NamedTable> cg_tables = tables;
+  cg_tables.push_back(outlet_table(outlet, false));
   nlohmann::json cg_attrs = attrs;
   cg_attrs["grid"] = "coarse-graining grid (conservative remap of the solver fields)";
-  write_fields_h5(dir / "fields.h5", coarse, cg_attrs, tables);
+  write_fields_h5(dir / "fields.h5", coarse, cg_attrs, cg_tables);
   nlohmann::json sg_attrs = attrs;
   sg_attrs["grid"] = "solver grid (cell-centred)";
   write_fields_h5(dir / "solver_fields.h5", result.solver_fields, sg_attrs, tables);
-  write_file_atomically(dir / "summary.json", result.summary.dump(2) + "\n");
+  write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
 }
 
 }  // namespace silo::continuum

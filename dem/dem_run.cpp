@@ -317,8 +317,11 @@ EnsembleFields ensemble_fields(const Case& c, const std::vector<RunResult>& runs
   std::vector<std::vector<double>> base_profiles;
   std::vector<WallTractionProfile> wall_profiles;
   std::vector<double> wall_mu;
+  std::vector<OutletProfile> replica_outlets;
+  std::vector<double> q_flux, q_vel, q_phi, q_vmean;
   for (const CoarseSums& r : replicas) {
     replica_fields.push_back(fields_from_sums(r));
+    replica_outlets.push_back(outlet_profile(replica_fields.back(), c.silo.orifice));
     base_profiles.push_back(base_stress_profile(r));
     wall_profiles.push_back(wall_traction_profile(r));
     CoarseSums rest = total;
@@ -330,8 +333,20 @@ EnsembleFields ensemble_fields(const Case& c, const std::vector<RunResult>& runs
     sigma_base.push_back(a.sigma_yy_base_mean);
     sigma_t.push_back(a.sigma_yy_at_y_t_axis);
     phi.push_back(a.phi_bulk);
+    const OutletIntegrals q = outlet_integrals(outlet_profile(rest_fields, c.silo.orifice));
+    q_flux.push_back(q.flux);
+    q_vel.push_back(q.velocity_integral);
+    q_phi.push_back(q.phi_flux_weighted);
+    q_vmean.push_back(q.v_y_mean);
   }
   attach_field_errors(out.fields, replica_fields);
+  out.outlet = outlet_profile(out.fields, c.silo.orifice);  // after the fields got their stderr
+  attach_flux_density_errors(out.outlet, replica_outlets);
+  out.outlet_integrals = outlet_integrals(out.outlet);
+  out.outlet_flux = estimate(out.outlet_integrals.flux, q_flux);
+  out.outlet_velocity_integral = estimate(out.outlet_integrals.velocity_integral, q_vel);
+  out.outlet_phi_flux_weighted = estimate(out.outlet_integrals.phi_flux_weighted, q_phi);
+  out.outlet_v_y_mean = estimate(out.outlet_integrals.v_y_mean, q_vmean);
   out.base_stress_stderr.assign(out.base_stress.size(), std::numeric_limits<double>::quiet_NaN());
   if (replicas.size() >= 2) {
     for (std::size_t k = 0; k < out.base_stress.size(); ++k) {
@@ -367,7 +382,11 @@ std::vector<NullReason> null_reasons(const Case& c, const EnsembleFields& f) {
   for (const auto& [key, est] : {std::pair<const char*, const ScalarEstimate*>{"y_t_axis", &f.y_t_axis},
                                  {"sigma_yy_base_mean", &f.sigma_yy_base_mean},
                                  {"sigma_yy_at_y_t_axis", &f.sigma_yy_at_y_t_axis},
-                                 {"phi_bulk", &f.phi_bulk}}) {
+                                 {"phi_bulk", &f.phi_bulk},
+                                 {"outlet.flux", &f.outlet_flux},
+                                 {"outlet.velocity_integral", &f.outlet_velocity_integral},
+                                 {"outlet.phi_flux_weighted", &f.outlet_phi_flux_weighted},
+                                 {"outlet.v_y_mean", &f.outlet_v_y_mean}}) {
     const std::string name = key;
     r.push_back({name + "_stderr",
                  std::isfinite(est->value)
@@ -375,6 +394,7 @@ std::vector<NullReason> null_reasons(const Case& c, const EnsembleFields& f) {
                            std::to_string(est->replicas)
                      : name + " is null"});
   }
+  for (NullReason& n : outlet_null_reasons(f.outlet, f.outlet_integrals)) r.push_back(std::move(n));
   return r;
 }
 
@@ -400,6 +420,9 @@ nlohmann::json summary_json(const Case& c, const EnsembleResult& e) {
   put("sigma_yy_base_mean", e.fields.sigma_yy_base_mean);
   put("sigma_yy_at_y_t_axis", e.fields.sigma_yy_at_y_t_axis);
   put("phi_bulk", e.fields.phi_bulk);
+  const OutletErrors outlet_errors{e.fields.outlet_flux.stderr_value, e.fields.outlet_velocity_integral.stderr_value,
+                                   e.fields.outlet_phi_flux_weighted.stderr_value, e.fields.outlet_v_y_mean.stderr_value};
+  j["outlet"] = outlet_summary(e.fields.outlet, e.fields.outlet_integrals, &outlet_errors);
   const WallTractionProfile& wall = e.fields.wall;
   j["side_walls"] = {
       {"mobilised_friction", e.fields.wall_mobilised_friction.value},
@@ -418,7 +441,7 @@ nlohmann::json summary_json(const Case& c, const EnsembleResult& e) {
        "the walls' vertical force summed by the contact law (WallLoads::side_fy): the two are equal"}};
   j["field_errors_from"] = e.fields.replicas;
   j["scalar_errors"] = "jackknife over the " + e.fields.replicas +
-                       " (y_t_axis, sigma_yy_at_y_t_axis, sigma_yy_base_mean, phi_bulk)";
+                       " (y_t_axis, sigma_yy_at_y_t_axis, sigma_yy_base_mean, phi_bulk, the outlet integrals)";
   j["critical_gradient"] = c.coarse_graining.critical_gradient;
   j["n_particles"] = e.runs.front().n_particles;
   j["runs"] = e.runs.size();
@@ -473,7 +496,7 @@ void write_outputs(const std::filesystem::path& out_dir, const Case& c, const En
                          w.mobilised_friction, we.mobilised_friction}};
   nlohmann::json attributes{{"case", case_to_json(c)}, {"summary", summary}};
   attributes["summary"].erase("per_run");
-  write_fields_h5(out_dir / "dem" / "fields.h5", f.fields, attributes, {base, transition, wall});
+  write_fields_h5(out_dir / "dem" / "fields.h5", f.fields, attributes, {base, transition, wall, outlet_table(f.outlet, true)});
   write_file_atomically(out_dir / "dem" / "summary.json", summary.dump(2) + "\n");
 }
 

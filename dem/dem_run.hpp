@@ -10,6 +10,7 @@
 
 #include "compare/case/case.hpp"
 #include "compare/fields/field_set.hpp"
+#include "compare/fields/outlet_profile.hpp"
 #include "compare/fields/silo_analysis.hpp"
 #include "compare/io/progress.hpp"
 #include "dem/discharge_run.hpp"
@@ -40,6 +41,11 @@ struct EnsembleFields {
   ScalarEstimate wall_mobilised_friction;  // shear / normal force over the wall, jackknife
   SiloAnalysis analysis;                    // from the averaged fields
   ScalarEstimate y_t_axis, sigma_yy_base_mean, sigma_yy_at_y_t_axis, phi_bulk;
+  // phi, v_y and phi v_y across the orifice in the outlet row (compare/fields/outlet_profile.hpp):
+  // the fields' stderr, the flux density's over the replicas' profiles; the integrals' jackknife.
+  OutletProfile outlet;
+  OutletIntegrals outlet_integrals;
+  ScalarEstimate outlet_flux, outlet_velocity_integral, outlet_phi_flux_weighted, outlet_v_y_mean;
   std::string replicas;                     // "runs" or "blocks of one run"
 };
 

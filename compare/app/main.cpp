@@ -18,6 +18,7 @@
 #include "compare/app/commands.hpp"
 #include "compare/calibration/calibration.hpp"
 #include "compare/case/case_file.hpp"
+#include "compare/io/json_file.hpp"
 #include "compare/io/atomic_file.hpp"
 #include "compare/io/null_warnings.hpp"
 #include "compare/io/output_lock.hpp"
@@ -154,7 +155,9 @@ nlohmann::json run_continuum(const silo::Case& c, const std::filesystem::path& d
     std::cout << "\n";
   }
   print_warnings(s);
-  return result.summary;
+  // The summary as written: write_outputs adds the outlet integrals, from the coarse-graining grid
+  // (compare/fields/outlet_profile.hpp), which the comparison needs.
+  return silo::read_json_file(dir / "continuum" / "summary.json");
 }
 
 // The DEM's mu(I) fit from DIR/dem/fields.h5 (rank 0), into the case's [rheology] on every rank.

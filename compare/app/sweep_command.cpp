@@ -263,7 +263,8 @@ SharedCalibration run_calibrated_points(const silo::SweepSpec& spec, const fs::p
     log.line(label(p) + ": calibrated continuum started");
     std::ostringstream progress;
     auto result = silo::continuum::run(c, progress);
-    result.summary["rheology"] = rheology_note(c, calibration_source(spec.points.size()));
+    // The model and all its parameters as run, with the calibration's source and values over them.
+    result.summary["rheology"].update(rheology_note(c, calibration_source(spec.points.size())));
     silo::continuum::write_outputs(result, c, dir, "continuum_calibrated");
     log.line(label(p) + ": calibrated continuum done, m_f " + value(result.summary, "mass_flow_rate") +
              (result.summary.value("converged", false) ? " (steady)" : " (NOT steady)"));

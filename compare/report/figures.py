@@ -5,7 +5,7 @@ DEM, and continuum-minus-DEM difference maps of v_y and pressure.
     figures.py DIR [--out FIGDIR]      (default FIGDIR = DIR/figures)
 
 Writes fig2_velocity.png, fig3_inertial_shear.png, fig4_transition_point.png,
-fig5_stress_transition_base.png and diff_vy_pressure.png (the last only when both sides have
+fig5_stress_transition_base.png, outlet_profiles.png and diff_vy_pressure.png (the last only when both sides have
 fields). A missing side is drawn as absent and named under the figure; exit code 2 when DIR is not
 a result directory.
 """
@@ -326,6 +326,64 @@ def fig5(res: Result, out: Path) -> Figure | str:
                   "errors, continuum dashed." + _cal_caption(res), notes)
 
 
+# ---- outlet profiles ---------------------------------------------------------------------------------
+
+OUTLET_PANELS = (("phi", r"$\phi$", r"(a) packing fraction $\phi(x)$"),
+                 ("v_y", r"$v_y$ [$\sqrt{g d}$]", "(b) vertical velocity $v_y(x)$"),
+                 ("flux_density", r"$\phi v_y$ [$\rho \sqrt{g d}$]", r"(c) mass flux density $\phi v_y(x)$"))
+
+
+def outlet_profile(side: Side) -> tuple[dict | None, str]:
+    """The side's /profiles/outlet table as siloflow wrote it (compare/fields/outlet_profile.hpp),
+    or None and why not: the profile is read, never recomputed here."""
+    ff = side.fields
+    if ff is None:
+        return None, f"{side.label}: no fields file"
+    t = ff.profiles.get("outlet")
+    if t is None or "x" not in t:
+        return None, (f"{side.label}: {side.name}/fields.h5 has no /profiles/outlet table (written by an older "
+                      "siloflow: rerun that side)")
+    return t, ""
+
+
+def fig_outlet(res: Result, out: Path) -> Figure | str:
+    notes = _absent_notes(res)
+    tables = []
+    for s in res.field_sides():
+        t, why = outlet_profile(s)
+        if t is None:
+            notes.append(why)
+        else:
+            tables.append((s, t))
+    if not tables:
+        return "Outlet profiles not drawn: neither side's fields.h5 has /profiles/outlet. "
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.4))
+    y_row = None
+    for k, (s, t) in enumerate(tables):
+        out_obj = (s.summary or {}).get("outlet") or {}
+        y_row = out_obj.get("y", y_row)
+        for ax, (col, _, _) in zip(axes, OUTLET_PANELS):
+            if col in t:
+                errorbar(ax, t["x"], t[col], t.get(col + "_stderr"), side=s.name, colour=COLOURS[k], label=s.label)
+    for ax, (_, ylabel, title) in zip(axes, OUTLET_PANELS):
+        _central_domain(ax, res, label=False)
+        ax.set_xlabel("x / d")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title)
+        if math.isfinite(res.orifice):
+            ax.set_xlim(-0.55 * res.orifice, 0.55 * res.orifice)
+    axes[0].legend(fontsize=8)
+    where = f"outlet row y = {fmt(y_row)} d" if isinstance(y_row, (int, float)) else "outlet row"
+    fig.suptitle(f"Outlet profiles across the orifice, {where} ({_case_tag(res)})")
+    footnote(fig, notes)
+    return Figure(save(fig, out / "outlet_profiles.png"), "Outlet profiles",
+                  "phi, v_y and the mass flux density phi v_y in the outlet row (the lowest cell row "
+                  "entirely above y = 0) over the columns |x| < D/2 (dashed lines), from /profiles/outlet of "
+                  "each fields.h5 (compare/fields/outlet_profile.cpp). DEM markers with standard errors, "
+                  "continuum dashed; an incompressible continuum model has the uniform phi = rho_b / rho. The "
+                  "table 'Outlet flux decomposition' gives the orifice integrals." + _cal_caption(res), notes)
+
+
 # ---- continuum minus DEM -----------------------------------------------------------------------------
 
 def _diff_sides(res: Result) -> list[Side]:
@@ -396,8 +454,8 @@ def fig_diff(res: Result, out: Path) -> Figure | str:
 
 
 FILES = ("fig2_velocity.png", "fig3_inertial_shear.png", "fig4_transition_point.png",
-           "fig5_stress_transition_base.png", "diff_vy_pressure.png")
-FIGURES = (fig2, fig3, fig4, fig5, fig_diff)
+           "fig5_stress_transition_base.png", "outlet_profiles.png", "diff_vy_pressure.png")
+FIGURES = (fig2, fig3, fig4, fig5, fig_outlet, fig_diff)
 
 
 def make_figures(res: Result, out: Path) -> tuple[list[Figure], list[str]]:

@@ -139,7 +139,7 @@ def page(title: str, body: list[str]) -> str:
             f"<p class=\"small\">Generated {esc(stamp)} by compare/report/report.py. Units: lengths in the "
             "mean grain diameter d, velocities in sqrt(g d), stresses in rho g d, mass flow rates in "
             "rho g^1/2 d^3/2 (rho the grains' areal density). DEM: discrete element reference; continuum: "
-            "the mu(I) solver on the same silo.</p>\n" + "\n".join(body) + "\n</body></html>\n")
+            "the continuum solver on the same silo, with the rheology model named below.</p>\n" + "\n".join(body) + "\n</body></html>\n")
 
 
 # ---- compared numbers ----------------------------------------------------------------------------
@@ -232,25 +232,82 @@ def side_details(res: Result) -> str:
             else "<p class='na'>no run details in the summaries</p>")
 
 
+def continuum_rheology(res: Result, name: str = "continuum") -> dict | None:
+    """The rheology a continuum side ran with: its summary's "rheology" (the model's name and all
+    its parameters, continuum/rheology_*.cpp); for an older summary without one, the comparison's
+    note of the case's mu(I)."""
+    rh = (res.sides[name].summary or {}).get("rheology") if name in res.sides else None
+    if name == "continuum" and not isinstance(rh, dict):
+        rh = (res.compare or {}).get("rheology")
+    return rh if isinstance(rh, dict) else None
+
+
 def _rheology_row(res: Result) -> list[str] | None:
-    """The mu(I) each continuum ran with, from the calibrated side's summary "rheology" (only
-    where there is a calibrated side: the row is the point of comparing the two)."""
-    cal = res.sides.get(CALIBRATED)
-    if cal is None:
+    """The rheology model and parameters each continuum side ran with (rheology_text)."""
+    names = list(res.sides)
+    if not any(n != "dem" and res.sides[n].present for n in names):
         return None
-    cells = []
-    for name in res.sides:
-        rh = (res.sides[name].summary or {}).get("rheology")
-        if name == "continuum" and not isinstance(rh, dict):
-            rh = (res.compare or {}).get("rheology")  # the point's comparison records the case's mu(I)
-        cells.append(rheology_text(rh) if name != "dem" else "")
-    return ["mu(I): mu_s, mu_2, I0"] + cells
+    cells = ["" if n == "dem" else rheology_text(continuum_rheology(res, n)) for n in names]
+    return ["rheology (model, parameters)"] + cells
+
+
+def _param_text(v) -> str:
+    if isinstance(v, bool) or isinstance(v, str):
+        return str(v)
+    if isinstance(v, (int, float)):
+        return fmt_num(v)
+    return json.dumps(v) if v is not None else "n/a"
 
 
 def rheology_text(rh) -> str:
+    """Every key of a summary's "rheology" object: model first, then the parameters as written
+    (KEY_stderr folded into KEY ± error); nested objects (a calibration's record) left out."""
     if not isinstance(rh, dict):
         return "n/a"
-    return ", ".join(fmt_pm(*value_err(rh, k)) for k in ("mu_s", "mu_2", "I0"))
+    keys = [k for k in rh if not k.endswith("_stderr") and not isinstance(rh[k], (dict, list))]
+    keys.sort(key=lambda k: k != "model")
+    parts = []
+    for k in keys:
+        v = rh[k]
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and f"{k}_stderr" in rh:
+            parts.append(f"{k} = {fmt_pm(*value_err(rh, k))}")
+        else:
+            parts.append(f"{k} = {_param_text(v)}")
+    return ", ".join(parts)
+
+
+OUTLET_ROWS = (("flux", "flux Q = sum phi v_y dx through the outlet row", "rho g^1/2 d^3/2"),
+               ("phi_flux_weighted", "flux-weighted packing fraction Q / V", "1"),
+               ("v_y_mean", "mean v_y over the orifice V / (n dx)", "sqrt(g d)"),
+               ("velocity_integral", "velocity integral V = sum v_y dx", "d sqrt(g d)"))
+
+
+def outlet_table(compare: dict | None, notes: list[str], where: str) -> str:
+    """compare/summary.json's "outlet": the orifice integrals of both sides and the decomposition
+    of the continuum/DEM flux ratio into a density and a velocity factor, as the C++ wrote them
+    (compare/fields/outlet_profile.hpp); nothing is recomputed here."""
+    o = compare.get("outlet") if isinstance(compare, dict) else None
+    if not isinstance(o, dict):
+        if isinstance(compare, dict):
+            notes.append(f"{where}/compare/summary.json has no \"outlet\" (written by an older siloflow)")
+        return "<p class='no'>No outlet integrals: compare/summary.json has no \"outlet\".</p>"
+    rows = []
+    for key, meaning, unit in OUTLET_ROWS:
+        q = o.get(key) or {}
+        dv, de = value_err(q, "dem")
+        cv, ce = value_err(q, "continuum")
+        rows.append([key, meaning, unit, fmt_pm(dv, de), fmt_pm(cv, ce), fmt_num(num(q.get("ratio")), 4)])
+    dec = o.get("decomposition") or {}
+    fr, dn, vl = (value_err(dec, k) for k in ("flux_ratio", "density_factor", "velocity_factor"))
+    split = table(["flux ratio Q_c / Q_d", "", "density factor", "", "velocity factor"],
+                  [[fmt_pm(*fr), "=", fmt_pm(*dn), "x", fmt_pm(*vl)]], left=0)
+    defn = o.get("definition")
+    return (table(["integral", "meaning", "unit", "DEM ± err", "continuum", "ratio cont/DEM"], rows, left=3)
+            + split
+            + "<p class='small'>density factor = flux-weighted phi ratio, velocity factor = velocity-integral "
+              "ratio; errors first order from the DEM's jackknife errors alone (the continuum is "
+              "deterministic). Profiles: figure 'Outlet profiles'.</p>"
+            + (f"<p class='small'>Definition: {esc(defn)}</p>" if isinstance(defn, str) else ""))
 
 
 def presence(res: Result) -> str:
@@ -278,7 +335,8 @@ def result_body(res: Result, figdir: Path, notes: list[str], heading_level: int 
     case = (f"<pre>{esc(res.case_text)}</pre>" if res.case_text is not None
             else "<p class='no'>case.toml is missing from the result directory.</p>")
     cal = calibrated_table(res.compare)
-    return [f"<{h}>Compared numbers</{h}>", compare_table(res.compare, res.sides, notes, str(res.dir))] + \
+    return [f"<{h}>Compared numbers</{h}>", compare_table(res.compare, res.sides, notes, str(res.dir)),
+            f"<{h}>Outlet flux decomposition</{h}>", outlet_table(res.compare, notes, str(res.dir))] + \
            ([f"<{h}>Compared numbers: DEM against the continuum with the DEM-calibrated mu(I)</{h}>", cal]
             if cal is not None else []) + \
            result_calibration_section(res, figdir, notes, h) + \
@@ -338,6 +396,7 @@ def single_report(path: Path) -> Path:
             + (f" &mdash; {esc(desc)}" if desc else "") + "</p>",
             f"<p>Silo: width W = {fmt_num(res.width)} d, orifice D = {fmt_num(res.orifice)} d, fill height "
             f"H = {fmt_num(res.fill_height)} d; transition point at |dv_y/dy| = {fmt_num(res.critical)} sqrt(g/d).</p>",
+            f"<p>Continuum rheology: {esc(rheology_text(continuum_rheology(res)))}.</p>",
             "<h2>Status</h2>", presence(res), notes_box(notes)]
     body += provenance_section([("this report", report_provenance())] + result_provenance(res))
     out = path / "report.html"
@@ -434,10 +493,10 @@ def _rheology_checks(sw: Sweep, notes: list[str]) -> None:
         rh = (side.summary or {}).get("rheology") if side is not None else None
         if isinstance(rh, dict) and not _same_rheology(rh, calib):
             notes.append(f"point D = {fmt_num(p.orifice)}, H = {fmt_num(p.fill_height)}: the calibrated continuum "
-                         f"ran with mu_s, mu_2, I0 = {rheology_text(rh)}, not those of calibration/calibration.json")
+                         f"ran with {rheology_text(rh)}, not those of calibration/calibration.json")
     rh = ((sw.compare or {}).get("calibrated") or {}).get("rheology")
     if isinstance(rh, dict) and not _same_rheology(rh, calib):
-        notes.append("compare/summary.json's calibrated comparison records mu_s, mu_2, I0 = "
+        notes.append("compare/summary.json's calibrated comparison records "
                      f"{rheology_text(rh)}, not those of calibration/calibration.json")
 
 

@@ -35,8 +35,9 @@ SIDE_LABEL = {"dem": "DEM", "continuum": "continuum", CALIBRATED: "continuum (DE
 # For legends and table headers, where the full label does not fit.
 SIDE_SHORT = {"dem": "DEM", "continuum": "continuum", CALIBRATED: "calibrated continuum"}
 # Keys of a compare/summary.json that are not compared quantities of its top level: the
-# calibrated comparison (a whole comparison of its own) and the rheology note.
-NOT_COMPARED = ("calibrated", "rheology")
+# calibrated comparison (a whole comparison of its own), the rheology note and the outlet
+# integrals with their flux decomposition (a table of their own, report.outlet_table).
+NOT_COMPARED = ("calibrated", "rheology", "outlet")
 COMPARED = ("mass_flow_rate", "y_t_axis", "sigma_yy_base_mean", "sigma_yy_at_y_t_axis")
 SWEEP_COMPARED = ("C_prime", "k", "K_base", "K_transition")
 

@@ -27,3 +27,5 @@ siloflow_add_test(test_compare_outputs SOURCES test_outputs.cpp LABELS unit LIBS
 add_dependencies(test_compare_outputs siloflow)
 siloflow_add_test(test_compare_side_by_side SOURCES test_side_by_side.cpp LABELS unit LIBS silo::compare
                   TIMEOUT 60)
+siloflow_add_test(test_compare_outlet_profile SOURCES test_outlet_profile.cpp LABELS unit
+                  LIBS silo::compare TIMEOUT 60)

@@ -72,6 +72,28 @@ TEST_F(SweepRun, WritesPointsSweepJsonFitsAndReport) {
       EXPECT_TRUE(fs::exists(pd / f)) << pd / f;
   }
   EXPECT_EQ(sweep["points"][0]["dir"], "points/H10_D5");
+  // Both sides write their outlet profile on the shared grid (compare/fields/outlet_profile.hpp),
+  // and the comparison splits the flux ratio into its density and velocity factors.
+  for (const auto& p : sweep["points"]) {
+    const fs::path pd = out / p["dir"].get<std::string>();
+    for (const char* side : {"dem", "continuum"}) {
+      std::vector<silo::NamedTable> tables;
+      (void)silo::read_fields_h5(pd / side / "fields.h5", nullptr, &tables);
+      const silo::NamedTable* outlet = nullptr;
+      for (const auto& t : tables)
+        if (t.name == "outlet") outlet = &t;
+      ASSERT_NE(outlet, nullptr) << pd / side;
+      EXPECT_EQ(outlet->column_names[0], "x");
+      EXPECT_FALSE(outlet->columns[0].empty()) << pd / side;
+      const auto s = nlohmann::json::parse(read(pd / side / "summary.json"));
+      EXPECT_TRUE(s["outlet"]["flux"].is_number()) << pd / side;
+    }
+    const auto cmp = nlohmann::json::parse(read(pd / "compare" / "summary.json"));
+    const auto& dec = cmp["outlet"]["decomposition"];
+    ASSERT_TRUE(dec["flux_ratio"]["value"].is_number()) << cmp["outlet"].dump();
+    EXPECT_NEAR(dec["density_factor"]["value"].get<double>() * dec["velocity_factor"]["value"].get<double>(),
+                dec["flux_ratio"]["value"].get<double>(), 1e-12);
+  }
   const auto fits = nlohmann::json::parse(fits_first_);
   for (const char* side : {"dem", "continuum"}) {
     const auto& b = fits["beverloo"][side];

@@ -36,6 +36,9 @@ PROVENANCE = {"siloflow_version": "0.1.0", "git_commit": "0123456789abcdef012345
               "git_dirty": "false", "build_type": "Release", "created_utc": "2026-01-02T03:04:05Z",
               "host": "synthetic-host"}
 LITERATURE = {"mu_s": 0.3819, "mu_2": 0.6435, "I0": 0.279}  # the case's [rheology] (Jop et al.)
+# A continuum summary's "rheology" (continuum/rheology_mu_of_I.cpp, parameters()).
+CONTINUUM_RHEOLOGY = {"model": "mu_of_I", **LITERATURE, "eta_min": 1.0, "eta_max": 1e4, "p_min": 1e-3,
+                      "bulk_density": 0.84, "regularisation": "clamp"}
 
 
 def janssen(depth, K, gamma=PHI, W=40.0, mu_w=MU_W):
@@ -117,7 +120,46 @@ def make_fields(W, D, H, side):
     st = 1.1 * (janssen(H - yt, K, W=W) * (1 - 0.6 * np.exp(-yt / L) * cc) + 0.05)
     tables["transition"] = [("x", cx, "d"), ("y_t", yt, "d"), ("v_y_at_y_t", vt, "sqrt(g d)"),
                             ("v_y_outlet", vo, "sqrt(g d)"), ("sigma_yy_at_y_t", st, "rho g d")]
+    # The outlet profile (compare/fields/outlet_profile.hpp): row 0 over |x| < D/2.
+    inside = np.abs(x) < D / 2
+    ophi, ovy = phi[0, inside], vy[0, inside]
+    tables["outlet"] = [("x", cx, "d"), ("phi", ophi, "1"), ("v_y", ovy, "sqrt(g d)"),
+                        ("flux_density", ophi * ovy, "rho sqrt(g d)")]
+    if dem:
+        tables["outlet"][2:2] = [("phi_stderr", 0.01 * ophi + 0.002, "1")]
+        tables["outlet"].insert(4, ("v_y_stderr", 0.03 * np.abs(ovy) + 0.01, "sqrt(g d)"))
+        tables["outlet"].append(("flux_density_stderr", 0.03 * np.abs(ophi * ovy), "rho sqrt(g d)"))
     return x, y, f, tables
+
+
+def outlet_numbers(W, D, H, side):
+    """A side's summary "outlet" as siloflow writes it, from the synthetic outlet table."""
+    _, _, _, tables = make_fields(W, D, H, side)
+    t = {name: data for name, data, _ in tables["outlet"]}
+    q, v = float(np.sum(t["flux_density"])), float(np.sum(t["v_y"]))
+    o = {"flux": q, "velocity_integral": v, "phi_flux_weighted": q / v, "v_y_mean": v / len(t["x"]),
+         "columns": len(t["x"]), "width": float(len(t["x"])), "y": 0.5, "phi_source": "the field phi"}
+    if side == "dem":
+        for k in ("flux", "velocity_integral", "phi_flux_weighted", "v_y_mean"):
+            o[k + "_stderr"] = 0.01 * abs(o[k])
+    return o
+
+
+def outlet_comparison(W, D, H):
+    """compare/summary.json's "outlet" (compare/side_by_side.cpp, compare_outlets)."""
+    d, c = outlet_numbers(W, D, H, "dem"), outlet_numbers(W, D, H, "continuum")
+    o = {k: {"dem": {"value": d[k], "stderr": d[k + "_stderr"]}, "continuum": {"value": c[k], "stderr": None},
+             "ratio": c[k] / d[k], "agree": False}
+         for k in ("flux", "phi_flux_weighted", "v_y_mean", "velocity_integral")}
+    fr = c["flux"] / d["flux"]
+    rho = c["phi_flux_weighted"] / d["phi_flux_weighted"]
+    vel = c["velocity_integral"] / d["velocity_integral"]
+    o["decomposition"] = {"flux_ratio": {"value": fr, "stderr": 0.01 * fr},
+                          "density_factor": {"value": rho, "stderr": 0.01 * rho},
+                          "velocity_factor": {"value": vel, "stderr": 0.01 * vel},
+                          "product_minus_flux_ratio": rho * vel - fr, "definition": "synthetic"}
+    o["definition"] = "synthetic outlet definition"
+    return o
 
 
 def write_fields_h5(path, W, D, H, side, metadata):
@@ -181,7 +223,10 @@ def make_result_dir(d: Path, W=40.0, D=14.0, H=60.0, sides=("dem", "continuum"),
         s["case"] = cj
         s["provenance"] = PROVENANCE
         if side == CAL:  # what siloflow adds to the calibrated continuum's summary
-            s["rheology"] = rheology_note()
+            s["rheology"] = CONTINUUM_RHEOLOGY | rheology_note()
+        elif side != "dem":
+            s["rheology"] = dict(CONTINUUM_RHEOLOGY)
+        s["outlet"] = outlet_numbers(W, D, H, side)
         (d / side).mkdir(exist_ok=True)
         (d / side / "summary.json").write_text(json.dumps(s, indent=2))
         write_fields_h5(d / side / "fields.h5", W, D, H, side, {"case": cj})
@@ -195,6 +240,8 @@ def make_result_dir(d: Path, W=40.0, D=14.0, H=60.0, sides=("dem", "continuum"),
             entry["ratio"] = cv / dv if dv and cv else None
             entry["agree"] = bool(dv and cv and abs(cv - dv) <= 2 * 0.02 * dv)
             cmp[q] = entry
+        if "dem" in sides and "continuum" in sides:
+            cmp["outlet"] = outlet_comparison(W, D, H)
         (d / "compare").mkdir(exist_ok=True)
         (d / "compare" / "summary.json").write_text(json.dumps(cmp, indent=2))
     return numbers

@@ -49,7 +49,7 @@ import synthetic_results as syn  # noqa: E402
 
 PYTHON = "/usr/bin/python3" if Path("/usr/bin/python3").exists() else sys.executable
 SINGLE_PNGS = ["fig2_velocity.png", "fig3_inertial_shear.png", "fig4_transition_point.png",
-               "fig5_stress_transition_base.png", "diff_vy_pressure.png"]
+               "fig5_stress_transition_base.png", "outlet_profiles.png", "diff_vy_pressure.png"]
 SWEEP_PNGS = ["fig6_janssen.png", "fig7_mf_vs_stress.png", "fig8_beverloo.png", "fig9_vs_orifice.png",
               "fig10_velocity_scaling.png", "fig11_delta_v_scaling.png"]
 TMP: Path
@@ -198,6 +198,18 @@ class Checks(unittest.TestCase):
             self.assertIn(f"{con[q] / dem[q]:.3g}", row, f"{q}: ratio")
             self.assertRegex(row, r'<td class="(yes|no)">(yes|no)</td>', f"{q}: agree")
         self.assertIn("ratio cont/DEM", html)
+        # the outlet: the figure, and the decomposition table as compare/summary.json has it
+        self.assertIn("Outlet profiles", html)
+        out = syn.outlet_comparison(40.0, 14.0, 70.0)
+        sec = html[html.index("Outlet flux decomposition</h2>"):html.index("<h2>Runs")]
+        self.assertRegex(sec, r'<tr><td class="l">phi_flux_weighted</td>')
+        self.assertNotIn('<td class="l">outlet / flux</td>', html)  # not among the compared numbers
+        for k in ("flux_ratio", "density_factor", "velocity_factor"):
+            self.assertIn(pm_text(out["decomposition"][k]["value"], out["decomposition"][k]["stderr"]), sec, k)
+        # the continuum's model and every one of its parameters, not mu_s, mu_2, I0 alone
+        for k, v in syn.CONTINUUM_RHEOLOGY.items():
+            self.assertIn(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}", html, k)
+        self.assertIn("Continuum rheology: model = mu_of_I", html)
         self.assertIn("critical_gradient = 0.01", html, "case.toml text")
         self.assertIn("Nothing is missing", html)
         # provenance: the code that made each summary, and the one that drew the report
