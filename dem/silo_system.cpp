@@ -15,9 +15,12 @@ ContactLaw grain_contact_law(const Case& c) {
 }
 
 ContactLaw wall_contact_law(const Case& c) {
+  // The walls' own tangential damping (issue 12), the grains' unless set (-1).
+  const double ratio = c.contact.wall_tangential_damping_ratio < 0 ? c.contact.tangential_damping_ratio
+                                                                    : c.contact.wall_tangential_damping_ratio;
   return ContactLaw::from_restitution(c.contact.stiffness * mean_grain_mass(c.grains.polydispersity),
-                                      c.contact.wall_restitution, c.contact.wall_friction,
-                                      c.contact.tangential_damping_ratio, c.contact.clip_attraction);
+                                      c.contact.wall_restitution, c.contact.wall_friction, ratio,
+                                      c.contact.clip_attraction);
 }
 
 SiloSystem::SiloSystem(const Case& c, Particles grains, std::uint64_t seed)

@@ -27,6 +27,8 @@ struct ContactSpec {
   double wall_restitution = 0.9;        // e_w grain-wall
   double wall_friction = 0.4;           // mu_w grain-wall
   double tangential_damping_ratio = 1;  // eta_t / eta_n
+  // eta_t / eta_n of grain-wall contacts; -1 (default): the grains' tangential_damping_ratio
+  double wall_tangential_damping_ratio = -1;
   bool clip_attraction = true;          // F_n >= 0 (no cohesion)
 };
 

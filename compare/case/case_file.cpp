@@ -26,7 +26,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 struct Range {
   double lo = -kInf, hi = kInf;
   bool lo_open = true, hi_open = true;
+  double also = std::numeric_limits<double>::quiet_NaN();  // one more allowed value (a "use the default" mark)
   bool contains(double v) const {
+    if (v == also) return true;
     const bool above = lo_open ? v > lo : v >= lo;
     const bool below = hi_open ? v < hi : v <= hi;
     return above && below && !std::isnan(v);
@@ -42,6 +44,10 @@ struct Range {
     s << ", ";
     num(hi);
     s << (hi_open ? ")" : "]");
+    if (!std::isnan(also)) {
+      s << " or ";
+      num(also);
+    }
     return s.str();
   }
 };
@@ -122,6 +128,9 @@ const std::vector<KeyDef>& schema() {
     k.push_back(make_key("contact", "tangential_damping_ratio", &C::contact,
                          &ContactSpec::tangential_damping_ratio, "1", non_negative(),
                          "eta_t / eta_n of the tangential dashpot (no tangential spring)"));
+    k.push_back(make_key("contact", "wall_tangential_damping_ratio", &C::contact,
+                         &ContactSpec::wall_tangential_damping_ratio, "1", Range{0, kInf, false, true, -1},
+                         "eta_t / eta_n of grain-wall contacts; -1 = contact.tangential_damping_ratio"));
     k.push_back(make_key("contact", "clip_attraction", &C::contact, &ContactSpec::clip_attraction,
                          "", Range{}, "clip the normal force at zero (no cohesion)"));
     k.push_back(make_key("dem", "dt", &C::dem, &DemSpec::dt, "sqrt(d/g)", positive(),

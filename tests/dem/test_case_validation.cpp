@@ -67,6 +67,10 @@ TEST(CaseFile, OutOfRangeValues) {
   EXPECT_EQ(error_key("[contact]\nrestitution = 1.2\n"), "contact.restitution");
   EXPECT_EQ(error_key("[contact]\nwall_restitution = 1.01\n"), "contact.wall_restitution");
   EXPECT_EQ(error_key("[contact]\nfriction = -0.1\n"), "contact.friction");
+  // -1 is the "grains' ratio" mark; other negatives are out of range
+  EXPECT_EQ(error_key("[contact]\nwall_tangential_damping_ratio = -0.5\n"), "contact.wall_tangential_damping_ratio");
+  EXPECT_EQ(error_key("[contact]\nwall_tangential_damping_ratio = -1.0\n"), "");
+  EXPECT_EQ(error_key("[contact]\nwall_tangential_damping_ratio = 0.0\n"), "");
   EXPECT_EQ(error_key("[contact]\nstiffness = 0.0\n"), "contact.stiffness");
   EXPECT_EQ(error_key("[grains]\npolydispersity = 1.0\n"), "grains.polydispersity");
   EXPECT_EQ(error_key("[grains]\ncount = -5\n"), "grains.count");

@@ -182,6 +182,34 @@ TEST(OrificeCorner, ClosedSiloUsesTheBaseInstead) {
   EXPECT_EQ(s.wall_loads().corner_fy, 0.0);
 }
 
+// contact.wall_tangential_damping_ratio (issue 12): a grain sliding on the base in the viscous
+// regime (eta_t |v_t| << mu F_n) feels F_t = -eta_t v_t with eta_t the walls' ratio times eta_n
+// (disk-wall m_eff = m); unset (-1), the grains' ratio; the grain pairs keep theirs.
+TEST(WallTangentialDamping, OwnRatioAtWallsDefaultTheGrains) {
+  Case c = wide_box_case();
+  c.silo.width = 40;
+  c.silo.orifice = 14;
+  c.grains.polydispersity = 0;
+  c.contact.tangential_damping_ratio = 0.5;
+  const double vx = 0.2;
+  auto base_fx = [&](const Case& k) {
+    SiloSystem s(k, make_grains({{6.7, 0.49, 1.0, vx, 0.0, 0.0}}), 1);  // closed base, overlap 0.01
+    s.set_gravity(0, 0);
+    const ContactLaw& law = s.wall_law();
+    const double eta = law.damping_scale * std::sqrt(disk_mass(1.0));
+    return std::pair{s.particles().fx[0], eta};
+  };
+  const auto [fx_default, eta] = base_fx(c);
+  const double tol = 8 * kEps * (wall_contact_law(c).kn + 4 * eta);
+  EXPECT_NEAR(fx_default, -0.5 * eta * vx, tol);
+  c.contact.wall_tangential_damping_ratio = 3.0;
+  EXPECT_NEAR(base_fx(c).first, -3.0 * eta * vx, tol);
+  EXPECT_EQ(wall_contact_law(c).tangential_ratio, 3.0);
+  EXPECT_EQ(grain_contact_law(c).tangential_ratio, 0.5);
+  c.contact.wall_tangential_damping_ratio = 0.0;  // no tangential force at the walls
+  EXPECT_EQ(base_fx(c).first, 0.0);
+}
+
 TEST(Polydispersity, MeanMassAndStiffnessCarryOnePlusPSquaredOverThree) {
   // physics.md section 1: diameters uniform in [1 - p, 1 + p] give <m> = pi/4 (1 + p^2/3), the unit
   // of k_n. At p = 0.3 that is 3 % above pi/4, 12 standard errors of the 20,000-grain mean below.
