@@ -457,7 +457,7 @@ struct Settings {
   PetscInt max_linear = 40; // and whenever a reused factorisation needed more Krylov iterations
   PetscInt anderson = 3;    // depth of the Anderson mixing of the Picard iterates (0: none)
   double relax_phi = 1.0;   // under-relaxation of the compressible model's Phi(I) per iteration
-  double relax_g = 0.1;     // and of the nonlocal model's fluidity (section 10 of the numerics doc)
+  double relax_g = 0.05;    // and of the nonlocal model's fluidity (docs/continuum-numerics.md section 12)
   PetscBool newton = PETSC_FALSE;  // the viscous Newton tangent (section 13) once du/u < newton_switch
   double newton_switch = 1e-2;
   bool profile = false;

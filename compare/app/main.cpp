@@ -1,4 +1,4 @@
-// siloflow: DEM and mu(I) continuum silo discharge, side by side.
+// siloflow: DEM and continuum (mu(I), compressible mu(I)-Phi(I), nonlocal fluidity) silo discharge, side by side.
 // Exit codes: 0 success, 2 invalid input (case file, --set, command line), 1 runtime failure,
 // 130 interrupted (the DEM runs were checkpointed; continue with --resume).
 #include <CLI/CLI.hpp>
@@ -219,7 +219,7 @@ int run_report(const std::filesystem::path& dir) {
 }  // namespace siloapp
 
 int main(int argc, char** argv) {
-  CLI::App app{"siloflow: 2D silo discharge by DEM and mu(I) continuum, compared"};
+  CLI::App app{"siloflow: 2D silo discharge by DEM and continuum rheology models, compared"};
   app.require_subcommand(1);
   app.set_version_flag("--version", silo::version_line(), "print the version and the git commit it was built from");
   CaseArgs dem_args, cont_args, run_args, check_args;
@@ -266,7 +266,7 @@ int main(int argc, char** argv) {
   auto* bench_continuum_cmd = siloapp::add_bench_continuum_command(app, bench_continuum_args);
   auto* dem_cmd = app.add_subcommand("dem", "run the DEM ensemble of a case");
   add_case_args(dem_cmd, dem_args, true);
-  auto* cont_cmd = app.add_subcommand("continuum", "run the mu(I) continuum solver of a case");
+  auto* cont_cmd = app.add_subcommand("continuum", "run the continuum solver of a case (the model of [rheology] model)");
   add_case_args(cont_cmd, cont_args, true);
   // Arguments the command does not know are PETSc options (e.g. -visc_ksp_type gmres), passed on
   // to the PETSc options database; put them after `--` to keep them apart.
