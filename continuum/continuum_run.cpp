@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <ostream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -282,9 +284,29 @@ ContinuumResult run(const Case& c, std::ostream& progress) {
   }
   const std::string obstacle = coarse_grid_obstacle(c);
   if (!obstacle.empty()) {
-    ContinuumResult res = run_one(c, progress);
     progress << "warning: no discretisation error estimate: " << obstacle << "\n";
+    // Still a coarse start for the steady solver: the case at 2h with the orifice the 2h grid
+    // allows (grid_error.hpp starting_case); measured: the nonlocal model at H = 250, D = 9 does
+    // not converge from rest at h = 0.5.
+    std::shared_ptr<const SolverOutput> start;
+    std::string started_from = "rest";
+    const std::optional<Case> sc = c.continuum.solver == "steady" ? starting_case(c) : std::nullopt;
+    if (sc) {
+      progress << "continuum: a starting state at cell size " << sc->continuum.cell_size << " with orifice "
+               << sc->silo.orifice << " (the nearest that grid allows)\n";
+      std::shared_ptr<const SolverOutput> state;
+      const ContinuumResult rs = run_one(*sc, progress, nullptr, &state);
+      if (rs.summary.at("converged").get<bool>()) {
+        start = state;
+        std::ostringstream t;
+        t << "a solve at cell size " << sc->continuum.cell_size << " with orifice " << sc->silo.orifice
+          << " (the nearest width that grid allows; a starting state only)";
+        started_from = t.str();
+      }
+    }
+    ContinuumResult res = run_one(c, progress, start);
     res.summary["grid_error"] = grid_error_unavailable(obstacle);
+    res.summary["grid_error"]["fine_solve_started_from"] = started_from;
     explain_grid_error_nulls(res, obstacle);
     return res;
   }

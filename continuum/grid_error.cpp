@@ -47,6 +47,19 @@ std::string coarse_grid_obstacle(const Case& c) {
   return "";
 }
 
+std::optional<Case> starting_case(const Case& c) {
+  Case start = coarse_grid_case(c);
+  const double q = 2 * start.continuum.cell_size;  // D' / 2 must be a multiple of the 2h cell
+  start.silo.orifice = q * std::round(c.silo.orifice / q);
+  if (!(start.silo.orifice > 0)) return std::nullopt;
+  try {
+    validate(start);
+  } catch (const CaseError&) {
+    return std::nullopt;
+  }
+  return start;
+}
+
 nlohmann::json grid_error_from(const nlohmann::json& fine, const nlohmann::json& coarse) {
   nlohmann::json g;
   g["cell_size_coarse"] = coarse.at("cell_size");

@@ -5,6 +5,7 @@
 // of the error of q(h) for an assumed order 1; conservative for the second-order fields too).
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -21,6 +22,12 @@ std::string coarse_grid_obstacle(const Case& c);
 
 // The case at twice the cell size, with continuum.grid_error off (no recursion).
 Case coarse_grid_case(const Case& c);
+
+// Where the coarse grid does not exist because the orifice edges fall inside its cells (D / 2 not
+// a multiple of 2h, e.g. D = 9 at h = 0.5): the case at 2h with the orifice rounded to the nearest
+// width the 2h grid allows, D' = 4h round(D / 4h), as a starting state for the steady solver only
+// (grid sequencing; never for the error estimate). Empty if that case is not valid either.
+std::optional<Case> starting_case(const Case& c);
 
 // summary.json's "grid_error" object from the fine and the coarse summaries.
 nlohmann::json grid_error_from(const nlohmann::json& fine, const nlohmann::json& coarse);

@@ -150,13 +150,42 @@ TEST(SteadyVerify, SmokeSiloThroughRun) {
               s["area_flux_out"].get<double>());
   EXPECT_TRUE(s["converged"].get<bool>()) << log.str();
   EXPECT_GT(mf, 0.0);
-  // The continuity rows are solved with the coupled system (GMRES rtol 1e-9 on a direct
-  // factorisation): div u is at round-off relative to max |u| / h.
+  // The continuity rows are solved with the coupled system (GMRES preconditioned by a direct
+  // factorisation of it): div u is at round-off relative to max |u| / h.
   EXPECT_LT(s["residuals"]["div_u_max_relative"].get<double>(), 1e-8);
   // Summing the continuity rows over the cells gives inflow - outflow: equal to the same level.
   EXPECT_NEAR(s["area_flux_in"].get<double>(), s["area_flux_out"].get<double>(),
               1e-8 * s["area_flux_out"].get<double>());
   EXPECT_NEAR(s["mass_flow_rate_in"].get<double>(), mf, 1e-8 * mf);
+}
+
+// Grid sequencing where the 2h grid cannot carry the orifice (D = 6 at h = 1: its edges fall at
+// cell centres of the h = 2 grid): the steady solver starts from a 2h solve with the nearest orifice
+// the 2h grid allows (D' = 8) and reaches the steady state it reaches from rest. Both stop at
+// du/u < 1e-5 (continuum.picard_tolerance) with Picard's linear rate of ~0.9 per iteration, an
+// iteration error of ~1e-4 in u: m_f agrees to 1e-3. The start must save iterations.
+TEST(SteadyVerify, OddOrificeStartsFromTheNearestCoarseOrifice) {
+  silo::Case c = sv::smoke_silo("smoke_d6");
+  c.silo.orifice = 6;
+  c.silo.fill_height = 16;  // the h = 2 grid needs an even H
+  c.continuum.solver = "steady";
+  std::ostringstream log1, log2;
+  const sc::ContinuumResult seq = sc::run(c, log1);
+  silo::Case rest_case = c;
+  rest_case.continuum.grid_error = false;
+  const sc::ContinuumResult rest = sc::run(rest_case, log2);
+  const auto& s = seq.summary;
+  ASSERT_TRUE(s["converged"].get<bool>()) << log1.str();
+  ASSERT_TRUE(rest.summary["converged"].get<bool>()) << log2.str();
+  const std::string from = s["grid_error"]["fine_solve_started_from"].get<std::string>();
+  EXPECT_EQ(from.rfind("a solve at cell size 2 with orifice 8", 0), 0u) << from;
+  EXPECT_TRUE(s["grid_error"]["quantities"]["mass_flow_rate"]["error"].is_null());  // still no estimate
+  const double mf = s["mass_flow_rate"].get<double>(), mf0 = rest.summary["mass_flow_rate"].get<double>();
+  std::printf("D = 6 smoke silo: m_f %.6f from the D' = 8 start (%lld iterations), %.6f from rest (%lld)\n", mf,
+              static_cast<long long>(s["steps"].get<std::int64_t>()), mf0,
+              static_cast<long long>(rest.summary["steps"].get<std::int64_t>()));
+  EXPECT_NEAR(mf, mf0, 1e-3 * mf0);
+  EXPECT_LT(s["steps"].get<std::int64_t>(), rest.summary["steps"].get<std::int64_t>());
 }
 
 TEST(SteadyVerify, SameDiscreteSteadyStateAsTransient) {
