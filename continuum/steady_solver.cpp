@@ -457,7 +457,8 @@ struct Settings {
   PetscInt max_linear = 40; // and whenever a reused factorisation needed more Krylov iterations
   PetscInt anderson = 3;    // depth of the Anderson mixing of the Picard iterates (0: none)
   double relax_phi = 1.0;   // under-relaxation of the compressible model's Phi(I) per iteration
-  double relax_g = 0.05;    // and of the nonlocal model's fluidity (docs/continuum-numerics.md section 12)
+  double relax_g = 0.1;     // and of the nonlocal model's fluidity (docs/continuum-numerics.md section 12),
+  double relax_g_min = 0.02;   // halved down to this when the fluidity stops converging
   PetscBool newton = PETSC_FALSE;  // the viscous Newton tangent (section 13) once du/u < newton_switch
   double newton_switch = 1e-2;
   bool profile = false;
@@ -492,8 +493,12 @@ PetscErrorCode read_settings(SteadyCtx& c, Settings& s) {
   if (set) s.relax_phi = r;
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_relax_fluidity", &r, &set));
   if (set) s.relax_g = r;
+  PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_relax_fluidity_min", &r, &set));
+  if (set) s.relax_g_min = r;
   PetscCheck(s.relax_phi > 0 && s.relax_phi <= 1 && s.relax_g > 0 && s.relax_g <= 1, c.comm,
              PETSC_ERR_ARG_OUTOFRANGE, "-steady_relax_phi and -steady_relax_fluidity must be in (0, 1]");
+  PetscCheck(s.relax_g_min > 0 && s.relax_g_min <= s.relax_g, c.comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-steady_relax_fluidity_min must be in (0, -steady_relax_fluidity]");
   // Anderson mixing acts on X = (u, v, p) alone: with the nonlocal model's relaxed g outside X the
   // map it mixes is not a function of X, and mixing stalls (measured: the nonlocal demo stays at
   // the first iterate; plain Picard converges). The compressible model's phi follows X without
@@ -540,6 +545,7 @@ PetscErrorCode describe(SteadyCtx& c, SolverOutput& o, const Settings& s) {
                                    {"steady_anderson_depth", num(static_cast<double>(s.anderson))},
                                    {"steady_relax_phi", num(s.relax_phi)},
                                    {"steady_relax_fluidity", num(s.relax_g)},
+                                   {"steady_relax_fluidity_min", num(s.relax_g_min)},
                                    {"steady_newton", s.newton ? "true" : "false"},
                                    {"steady_newton_switch", num(s.newton_switch)}});
   char* all = nullptr;
@@ -617,6 +623,13 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
     } phi_guard{&phi_old}, z_guard{&z_old};
     // max |target - current| of the relaxed field (phi, or g / max g) in the last iteration
     double field_change = 0;
+    // The nonlocal model's fluidity relaxation, adapted: halved (down to relax_g_min) whenever the
+    // fluidity change has not fallen at all over the last 10 iterations (measured: 0.1 converges
+    // the demo in 79 iterations, the H = 250 silo needs 0.02-0.05, and a fixed 0.02 costs the demo
+    // 2.5x the iterations).
+    double relax_g = s.relax_g;
+    std::vector<double> g_changes;
+    int last_cut = 0;
     Residual res;
     bool newton = false;  // the tangent is on (Settings::newton and du/u below newton_switch)
     for (int k = 1; k <= cfg.max_picard_iterations; ++k) {
@@ -627,7 +640,20 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
         tick = now;
         return dt;
       };
-      if (fluidity && k > 1) check(update_fluidity(c, *fluidity, s.relax_g, field_change), "update_fluidity");
+      if (fluidity && k > 1) {
+        check(update_fluidity(c, *fluidity, relax_g, field_change), "update_fluidity");
+        g_changes.push_back(field_change);
+        const std::size_t n = g_changes.size();
+        if (n > 20 && k - last_cut >= 10 && g_changes[n - 1] >= g_changes[n - 11] && relax_g > s.relax_g_min) {
+          relax_g = std::max(s.relax_g_min, 0.5 * relax_g);
+          last_cut = k;
+          int rank0 = 0;
+          MPI_Comm_rank(c.comm, &rank0);
+          if (rank0 == 0 && cfg.progress_every > 0)
+            progress << "continuum steady iteration " << k << ": fluidity relaxation halved to " << relax_g
+                     << " (the fluidity change stalled at " << field_change << ")\n";
+        }
+      }
       if (compressible) {
         check(VecCopy(c.Phil, phi_old), "VecCopy");
         check(VecCopy(c.Zl, z_old), "VecCopy");
