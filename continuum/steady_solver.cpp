@@ -647,9 +647,7 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
         if (n > 20 && k - last_cut >= 10 && g_changes[n - 1] >= g_changes[n - 11] && relax_g > s.relax_g_min) {
           relax_g = std::max(s.relax_g_min, 0.5 * relax_g);
           last_cut = k;
-          int rank0 = 0;
-          MPI_Comm_rank(c.comm, &rank0);
-          if (rank0 == 0 && cfg.progress_every > 0)
+          if (rank == 0 && cfg.progress_every > 0)
             progress << "continuum steady iteration " << k << ": fluidity relaxation halved to " << relax_g
                      << " (the fluidity change stalled at " << field_change << ")\n";
         }
