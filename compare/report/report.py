@@ -585,7 +585,9 @@ def sweep_report(path: Path) -> Path:
     sw = load_sweep(path)
     notes = list(sw.notes)
     for p in sw.points:
-        for side in (p.result.sides.values() if p.result is not None else []):
+        for name, side in (p.result.sides.items() if p.result is not None else []):
+            if name not in sw.sides:
+                continue  # a continuum-only sweep has no DEM side by design
             if not side.present:
                 notes.append(f"point D = {fmt_num(p.orifice)}, H = {fmt_num(p.fill_height)}: "
                              f"{side.label} results missing")
@@ -602,8 +604,14 @@ def sweep_report(path: Path) -> Path:
     cal = calibrated_table(sw.compare)
     if sw.calibrated and cal is None:
         notes.append(f"{path / 'compare' / 'summary.json'} has no \"calibrated\" comparison")
-    body = ["<h2>Status</h2>", None,
-            "<h2>Compared numbers (sweep)</h2>", compare_table(sw.compare, None, notes, str(path))]
+    if sw.dem_run:
+        body = ["<h2>Status</h2>", None,
+                "<h2>Compared numbers (sweep)</h2>", compare_table(sw.compare, None, notes, str(path))]
+    else:
+        body = ["<h2>Status</h2>", None]
+        # Without the DEM, what is "missing" on its side is the design, not a fault.
+        figure_notes = [n for n in notes if not n.startswith("DEM:") and "DEM" not in n.split(":")[0]]
+        notes[:] = figure_notes
     if cal is not None:
         body += ["<h2>Compared numbers (sweep): DEM against the continuum with the DEM-calibrated mu(I)</h2>", cal]
     body += calibration_section(sw, notes)
@@ -616,6 +624,9 @@ def sweep_report(path: Path) -> Path:
         body += [f"<h2>Representative point: D = {fmt_num(rep.orifice)}, H = {fmt_num(rep.fill_height)}</h2>",
                  f"<p class='small'>{esc(rep.dir)}</p>"]
         body += [presence(rep.result)] + result_body(rep.result, rep.dir / "figures", pnotes, heading_level=3)
+        if not sw.dem_run:  # the point's comparison and DEM figures cannot exist
+            pnotes = [n for n in pnotes if "DEM" not in n and "compare/summary.json" not in n
+                      and "both sides" not in n]
         notes.extend(f"representative point: {n}" for n in pnotes)
     cases = []
     for p in sw.points:
@@ -637,6 +648,9 @@ def sweep_report(path: Path) -> Path:
     body += provenance_section(entries)
     body[1] = notes_box(notes)
     head = [f"<p>Sweep directory <code>{esc(path.resolve())}</code>, {len(sw.points)} points.</p>"]
+    if not sw.dem_run:
+        head.append("<p><b>Continuum-only sweep</b> (<code>sweep.dem = false</code>): no DEM and no "
+                    "comparison; the fits and figures are the continuum model's own.</p>")
     if sw.calibrated:
         head.append("<p>Besides the continuum with the case's mu(I), this sweep has the continuum with the "
                     "mu(I) calibrated from its DEM fields (<code>continuum_calibrated/</code> in each point, "

@@ -372,10 +372,17 @@ class Sweep:
     calibration: dict | None = None  # SWEEPDIR/calibration/calibration.json, when there is one
 
     @property
+    def dem_run(self) -> bool:
+        """False for a continuum-only sweep (sweep.dem = false, recorded in sweep.json)."""
+        return bool(self.spec.get("dem", True)) if isinstance(self.spec, dict) else True
+
+    @property
     def sides(self) -> list[str]:
-        """The base sides, and an optional side where any point has it (in ALL_SIDES order)."""
+        """The base sides (the DEM only if the sweep ran it), and an optional side where any point
+        has it (in ALL_SIDES order)."""
         have = {n for p in self.points if p.result is not None for n in p.result.sides}
-        return [s for s in ALL_SIDES if s in SIDES or s in have]
+        base = [s for s in SIDES if s != "dem" or self.dem_run]
+        return [s for s in ALL_SIDES if s in base or (s not in SIDES and s in have)]
 
     @property
     def calibrated(self) -> bool:
