@@ -309,22 +309,24 @@ CAL_COMPARED = {"C_prime": (1.47, 0.03, True), "k": (0.6, 0.2, True), "K_base": 
                 "K_transition": (0.63, 0.02, True)}
 
 
-def make_sweep_dir(sd: Path, W=40.0, points=None, calibrated=False):
+def make_sweep_dir(sd: Path, W=40.0, points=None, calibrated=False, dem=True):
     """Default points: a Janssen arm D = 14, H = 50, 100, 150 and a Beverloo arm H = 100,
     D = 10, 12, 14 (sharing D = 14, H = 100); `points` = [(D, H), ...] replaces them.
     calibrated: as `siloflow sweep --calibrated` writes it: every point has continuum_calibrated/,
     fits.json and summary.json their continuum_calibrated entries and "calibrated" comparison,
-    and SWEEPDIR/calibration/ the calibration."""
+    and SWEEPDIR/calibration/ the calibration. dem=False: a continuum-only sweep (sweep.dem = false):
+    no DEM side and no point comparison, sweep.json's "dem": false, fits of the continuum alone."""
     sd.mkdir(parents=True, exist_ok=True)
     pts = sorted(set(points) if points else {(14.0, 50.0), (14.0, 100.0), (14.0, 150.0), (10.0, 100.0),
                                               (12.0, 100.0)})
-    sides = ("dem", "continuum") + ((CAL,) if calibrated else ())
+    sides = (("dem", "continuum") if dem else ("continuum",)) + ((CAL,) if calibrated else ())
     listing = []
     for D, H in pts:
         rel = f"points/D{D:g}_H{H:g}"
-        make_result_dir(sd / rel, W, D, H, sides=sides)
+        make_result_dir(sd / rel, W, D, H, sides=sides, compare=dem)
         listing.append({"orifice": D, "fill_height": H, "dir": rel})
-    (sd / "sweep.json").write_text(json.dumps({"base_case": "synthetic.toml", "points": listing}, indent=2))
+    (sd / "sweep.json").write_text(json.dumps({"base_case": "synthetic.toml", "points": listing, "dem": dem},
+                                              indent=2))
 
     def pm(v, e):
         return {"value": v, "stderr": e}
@@ -369,6 +371,8 @@ def make_sweep_dir(sd: Path, W=40.0, points=None, calibrated=False):
         cal["rheology"] = rheology_note()
         cmp["calibrated"] = cal
         write_calibration(sd)
+    if not dem:
+        cmp = {}  # nothing compared without the DEM
     (sd / "compare" / "summary.json").write_text(json.dumps(cmp, indent=2))
     return pts
 

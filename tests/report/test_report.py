@@ -88,11 +88,13 @@ def setUpModule():
         (TMP / "corrupt" / side / "fields.h5").write_bytes(b"this is not an HDF5 file")
     syn.make_sweep_dir(TMP / "sweep")
     syn.make_sweep_dir(TMP / "sweep_calibrated", calibrated=True)
+    syn.make_sweep_dir(TMP / "sweep_continuum_only", dem=False)
     syn.make_sweep_dir(TMP / "janssen_only", points=[(14.0, 50.0), (14.0, 100.0), (14.0, 150.0)])
     (TMP / "empty").mkdir()
     jobs = {
         "report_sweep": ("report.py", TMP / "sweep"),
         "report_sweep_calibrated": ("report.py", TMP / "sweep_calibrated"),
+        "report_sweep_continuum_only": ("report.py", TMP / "sweep_continuum_only"),
         "figures_full": ("figures.py", TMP / "full", "--out", TMP / "figs_out"),
         "sweep_figures": ("sweep_figures.py", TMP / "janssen_only", "--out", TMP / "sweep_figs_out"),
         "report_full": ("report.py", TMP / "full"),
@@ -284,6 +286,16 @@ class Checks(unittest.TestCase):
         for D, H in ((10, 100), (12, 100), (14, 50), (14, 100), (14, 150)):
             self.assertIn(f"points/D{D}_H{H}", html, f"points table row D = {D}, H = {H}")
         self.assert_no_temporaries(d)
+
+    def test_continuum_only_sweep_reports_no_missing_dem(self):
+        # sweep.dem = false: no DEM by design, so no DEM columns, no "DEM ... missing" note, and the
+        # report says what kind of sweep it is.
+        self.ok("report_sweep_continuum_only")
+        html = self.html(TMP / "sweep_continuum_only")
+        self.assertIn("Continuum-only sweep", html)
+        self.assertNotIn("DEM results missing", html)
+        self.assertNotIn("m_f DEM", html.replace("<br>", " "), "points table DEM column")
+        self.assertIn("points/D14_H100", html)
 
     def test_sweep_without_calibration_has_no_calibrated_parts(self):
         self.ok("report_sweep")
