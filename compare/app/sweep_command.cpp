@@ -327,7 +327,7 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
       const bool d = point_done(sweep_dir / p.dir, spec);
       done += d ? 1 : 0;
       std::cout << (sweep_dir / p.dir).string() << "  H = " << p.fill_height << ", D = " << p.orifice
-                << ", " << p.c.dem.runs << " run(s)" << (s.size > 1 ? ", rank " + std::to_string(k % static_cast<std::size_t>(s.size)) : "")
+                << ", " << (spec.dem ? std::to_string(p.c.dem.runs) + " run(s)" : std::string("continuum only")) << (s.size > 1 ? ", rank " + std::to_string(k % static_cast<std::size_t>(s.size)) : "")
                 << (d ? "  done" : "  to run") << "\n";
     }
     std::cout << "sweep '" << spec.file.string() << "' is valid: " << spec.points.size() << " point(s), "
