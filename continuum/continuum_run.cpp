@@ -279,6 +279,7 @@ ContinuumResult run(const Case& c, std::ostream& progress) {
   if (!c.continuum.grid_error) {
     ContinuumResult res = run_one(c, progress);
     res.summary["grid_error"] = grid_error_unavailable("continuum.grid_error = false");
+    res.summary["grid_error"]["fine_solve_started_from"] = "rest";
     explain_grid_error_nulls(res, "continuum.grid_error = false");
     return res;
   }

@@ -37,8 +37,6 @@ struct MacGrid {
   // eta (div u) 1, zero for incompressible models (compute_coefficients).
   Vec Zl = nullptr;
   Mat L = nullptr;  // viscous operator div(2 eta D(u)) on dmV
-  // The Newton tangent (viscous_tangent.hpp) differentiates the wall traction in u_t and p_w too.
-  bool newton_walls = true;
 
   bool periodic() const { return cfg.periodic_x; }
   // Normal-velocity faces on the side walls (Dirichlet u = 0).

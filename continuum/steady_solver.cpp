@@ -43,6 +43,7 @@ struct SteadyCtx : MacGrid {
   KSP ksp = nullptr;
   double newton_alpha = 0.7;     // weight of the viscous tangent (alpha = 1 diverges: section 13)
   bool newton_pressure = true;   // with its d eta / d p columns
+  bool newton_walls = true;      // and the wall traction's derivatives
 };
 
 PetscErrorCode create(SteadyCtx& c) {
@@ -346,7 +347,7 @@ PetscErrorCode assemble_iteration_matrix(SteadyCtx& c, double dtau, bool newton)
   const bool per = c.periodic();
   PetscCall(MatZeroEntries(c.A));
   PetscCall(add_viscous_rows(c, c.dmS, c.A, -1.0));
-  if (newton) PetscCall(add_viscous_tangent_rows(c, c.dmS, c.A, -c.newton_alpha, c.newton_pressure));
+  if (newton) PetscCall(add_viscous_tangent_rows(c, c.dmS, c.A, -c.newton_alpha, c.newton_pressure, c.newton_walls));
   Arr a, phi;
   PetscCall(DMStagVecGetArrayRead(c.dmV, c.Ul, &a));
   PetscCall(DMStagVecGetArrayRead(c.dmP, c.Phil, &phi));
@@ -547,7 +548,8 @@ PetscErrorCode describe(SteadyCtx& c, SolverOutput& o, const Settings& s) {
                                    {"steady_relax_fluidity", num(s.relax_g)},
                                    {"steady_relax_fluidity_min", num(s.relax_g_min)},
                                    {"steady_newton", s.newton ? "true" : "false"},
-                                   {"steady_newton_switch", num(s.newton_switch)}});
+                                   {"steady_newton_switch", num(s.newton_switch)},
+                                   {"steady_newton_alpha", num(c.newton_alpha)}});
   char* all = nullptr;
   PetscCall(PetscOptionsGetAll(nullptr, &all));
   PetscCallCXX(o.options_database = all ? all : "");

@@ -145,7 +145,7 @@ struct Tangent {
 
 }  // namespace
 
-PetscErrorCode add_viscous_tangent_rows(MacGrid& c, DM dm, Mat M, double scale, bool pressure) {
+PetscErrorCode add_viscous_tangent_rows(MacGrid& c, DM dm, Mat M, double scale, bool pressure, bool walls) {
   PetscFunctionBeginUser;
   const double h = c.cfg.h;
   const PetscInt nx = c.cfg.nx, ny = c.cfg.ny;
@@ -167,7 +167,7 @@ PetscErrorCode add_viscous_tangent_rows(MacGrid& c, DM dm, Mat M, double scale, 
       PetscCallCXX(t.vertex_eta_grad(R, i, j + 1, w * shear(i, j + 1)));
       if (j > 0 || c.vertex_open(i))
         PetscCallCXX(t.vertex_eta_grad(R, i, j, -w * shear(i, j)));
-      else if (c.newton_walls)
+      else if (walls)
         PetscCallCXX(t.wall_grad(R, t.e[0][i][c.sEv], t.u(i, 0), i - 1, 0, i, 0, scale,
                                  [&](double x) { R.add_u(i, 0, x); }));
       DMStagStencil row{DMSTAG_LEFT, i, j, 0, 0};
@@ -186,10 +186,10 @@ PetscErrorCode add_viscous_tangent_rows(MacGrid& c, DM dm, Mat M, double scale, 
         PetscCallCXX(t.cell_eta_grad(R, i, jc, sgn * 2 * w * 2 * t.dyy(i, jc)));
         if (!right_wall) PetscCallCXX(t.vertex_eta_grad(R, i + 1, j, w * (t.v(i + 1, j) - t.v(i, j)) / h));
         if (!left_wall) PetscCallCXX(t.vertex_eta_grad(R, i, j, -w * (t.v(i, j) - t.v(i - 1, j)) / h));
-        if (right_wall && c.newton_walls)
+        if (right_wall && walls)
           PetscCallCXX(t.wall_grad(R, t.e[j][nx][c.sEv], t.v(i, j), i, jc, i, jc, scale,
                                    [&](double x) { R.add_v(i, j, x); }));
-        if (left_wall && c.newton_walls)
+        if (left_wall && walls)
           PetscCallCXX(t.wall_grad(R, t.e[j][0][c.sEv], t.v(0, j), 0, jc, 0, jc, scale,
                                    [&](double x) { R.add_v(0, j, x); }));
       } else {
@@ -197,10 +197,10 @@ PetscErrorCode add_viscous_tangent_rows(MacGrid& c, DM dm, Mat M, double scale, 
         PetscCallCXX(t.cell_eta_grad(R, i, j - 1, -w * 2 * t.dyy(i, j - 1)));
         if (!right_wall) PetscCallCXX(t.vertex_eta_grad(R, i + 1, j, w * shear(i + 1, j)));
         if (!left_wall) PetscCallCXX(t.vertex_eta_grad(R, i, j, -w * shear(i, j)));
-        if (right_wall && c.newton_walls)
+        if (right_wall && walls)
           PetscCallCXX(t.wall_grad(R, t.e[j][nx][c.sEv], t.v(i, j), i, j - 1, i, j, scale,
                                    [&](double x) { R.add_v(i, j, x); }));
-        if (left_wall && c.newton_walls)
+        if (left_wall && walls)
           PetscCallCXX(t.wall_grad(R, t.e[j][0][c.sEv], t.v(0, j), 0, j - 1, 0, j, scale,
                                    [&](double x) { R.add_v(0, j, x); }));
       }

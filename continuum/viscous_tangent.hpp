@@ -17,7 +17,9 @@ namespace silo::continuum::mac {
 // at the current Ul, Pl, Gl and the eta of the last compute_coefficients. No assembly.
 // d eta / d gammadot and d eta / d p are central differences of the model's viscosity (relative
 // step 1e-6), so every model's own regularisation is differentiated as it is implemented.
-// Without `pressure`, the d eta / d p columns are left out (the velocity part alone).
-PetscErrorCode add_viscous_tangent_rows(MacGrid& c, DM dm, Mat M, double scale, bool pressure = true);
+// Without `pressure`, the d eta / d p columns are left out (the velocity part alone); with `walls`,
+// the wall traction is differentiated in u_t and p_w too.
+PetscErrorCode add_viscous_tangent_rows(MacGrid& c, DM dm, Mat M, double scale, bool pressure = true,
+                                        bool walls = true);
 
 }  // namespace silo::continuum::mac
