@@ -274,10 +274,21 @@ void explain_grid_error_nulls(ContinuumResult& res, const std::string& unavailab
   explain_nulls(res.summary, r);
 }
 
-ContinuumResult run(const Case& c, std::ostream& progress) {
+ContinuumResult run_from(const Case& c, std::ostream& progress, const SolverState& initial, SolverState* state) {
+  validate(c);
+  ContinuumResult res = run_one(c, progress, c.continuum.solver == "steady" ? initial : nullptr, state);
+  const std::string why = "a solve started from a previous solution (run_from: a calibration's search)";
+  res.summary["grid_error"] = grid_error_unavailable(why);
+  res.summary["grid_error"]["fine_solve_started_from"] =
+      initial && c.continuum.solver == "steady" ? "a previous solution of the silo" : "rest";
+  explain_grid_error_nulls(res, why);
+  return res;
+}
+
+ContinuumResult run(const Case& c, std::ostream& progress, SolverState* state) {
   validate(c);
   if (!c.continuum.grid_error) {
-    ContinuumResult res = run_one(c, progress);
+    ContinuumResult res = run_one(c, progress, nullptr, state);
     res.summary["grid_error"] = grid_error_unavailable("continuum.grid_error = false");
     res.summary["grid_error"]["fine_solve_started_from"] = "rest";
     explain_grid_error_nulls(res, "continuum.grid_error = false");
@@ -295,17 +306,17 @@ ContinuumResult run(const Case& c, std::ostream& progress) {
     if (sc) {
       progress << "continuum: a starting state at cell size " << sc->continuum.cell_size << " with orifice "
                << sc->silo.orifice << " (the nearest that grid allows)\n";
-      std::shared_ptr<const SolverOutput> state;
-      const ContinuumResult rs = run_one(*sc, progress, nullptr, &state);
+      SolverState coarse_state;
+      const ContinuumResult rs = run_one(*sc, progress, nullptr, &coarse_state);
       if (rs.summary.at("converged").get<bool>()) {
-        start = state;
+        start = coarse_state;
         std::ostringstream t;
         t << "a solve at cell size " << sc->continuum.cell_size << " with orifice " << sc->silo.orifice
           << " (the nearest width that grid allows; a starting state only)";
         started_from = t.str();
       }
     }
-    ContinuumResult res = run_one(c, progress, start);
+    ContinuumResult res = run_one(c, progress, start, state);
     res.summary["grid_error"] = grid_error_unavailable(obstacle);
     res.summary["grid_error"]["fine_solve_started_from"] = started_from;
     explain_grid_error_nulls(res, obstacle);
@@ -319,7 +330,7 @@ ContinuumResult run(const Case& c, std::ostream& progress) {
   std::shared_ptr<const SolverOutput> coarse_state;
   const ContinuumResult r2 = run_one(coarse, progress, nullptr, &coarse_state);
   const bool sequence = c.continuum.solver == "steady" && r2.summary.at("converged").get<bool>();
-  ContinuumResult res = run_one(c, progress, sequence ? coarse_state : nullptr);
+  ContinuumResult res = run_one(c, progress, sequence ? coarse_state : nullptr, state);
   res.summary["grid_error"] = grid_error_from(res.summary, r2.summary);
   res.summary["grid_error"]["fine_solve_started_from"] = sequence ? "the coarse-grid solution" : "rest";
   explain_grid_error_nulls(res, "");

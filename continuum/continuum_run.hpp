@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <iosfwd>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,11 @@ class PetscSession {
 // width, regularisation limits). Throws silo::CaseError("file", "continuum.key", reason).
 void validate(const Case& c);
 
+struct SolverOutput;
+// A converged solver state (velocity, pressure, fluidity on its grid) that another solve of the
+// same silo can start from, on any grid (interpolated bilinearly).
+using SolverState = std::shared_ptr<const SolverOutput>;
+
 struct ContinuumResult {
   nlohmann::json summary;  // the keys of summary.json (see write_outputs)
   FieldSet solver_fields;  // cell-centred on the solver grid
@@ -44,7 +50,15 @@ struct ContinuumResult {
 // (continuum/grid_error.hpp), or says there why it could not. Collective over
 // PETSC_COMM_WORLD; every rank returns the same result. Progress lines go to `progress` on rank 0.
 // Case::petsc_options go into the PETSc options database unless the command line set them.
-ContinuumResult run(const Case& c, std::ostream& progress);
+// With `state`, the case-grid solve's final state is returned there (for run_from).
+ContinuumResult run(const Case& c, std::ostream& progress, SolverState* state = nullptr);
+
+// One solve at the case's cell size started from `initial` (the steady solver; the transient one
+// starts from rest), no 2h solve: summary["grid_error"] says so. For many solves of one silo with
+// nearby parameters (a calibration), where the previous solution is a far better start than a
+// coarse grid. `state` as in run.
+ContinuumResult run_from(const Case& c, std::ostream& progress, const SolverState& initial,
+                         SolverState* state = nullptr);
 
 // Writes (rank 0 only, each file atomically) out_dir/continuum/summary.json,
 // out_dir/continuum/fields.h5 + fields.xmf (resampled onto the coarse-graining grid: cells of side

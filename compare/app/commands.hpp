@@ -34,6 +34,16 @@ struct Session {
   std::string command;      // the command line, recorded in the output directory's lock
 };
 
+// `siloflow calibrate DIR --target discharge` (calibrate_discharge_command.cpp).
+struct DischargeArgs {
+  std::string dir, model;                  // model empty: the points' rheology.model
+  std::vector<std::string> targets, free;  // comma-separated lists allowed
+  std::vector<std::string> bounds;         // KEY=LO:HI
+  std::string start = "cells";             // "cells" (the model's cell calibration if made) or "case"
+  double search_cell_size = 0;             // 0: each point's continuum.cell_size
+  int max_iterations = 20;
+};
+
 // Locks DIR for this process (silo::OutputLock) before anything is written there. Rank 0 takes
 // the lock; under MPI (mpi_active) every rank learns the outcome, so that a busy directory ends
 // every rank with silo::OutputBusy (exit code 2) and a free one is written by this run's ranks
@@ -71,6 +81,12 @@ std::vector<std::filesystem::path> sweep_point_dirs(const std::filesystem::path&
 // The result directories a calibration of DIR pools: DIR itself, or the points of a sweep
 // directory (sweep.json). Throws silo::CaseError when DIR is neither.
 std::vector<std::filesystem::path> calibration_dirs(const std::filesystem::path& dir);
+
+// Fits the model's free parameters to the DEM's discharge of DIR's points and writes
+// DIR/calibration/<model>/ (discharge.json, rheology.toml, solves/). Collective under MPI.
+// Returns 0, or 1 when the calibration cannot fit (the reason on stderr); throws silo::CaseError
+// for invalid input.
+int cmd_calibrate_discharge(const DischargeArgs& a, const Session& s);
 
 // `siloflow reanalyse DIR` (reanalyse_command.cpp): the silo analysis of a result or sweep
 // directory recomputed from its fields files. Returns the exit code; throws silo::CaseError for a

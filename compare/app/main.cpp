@@ -255,6 +255,33 @@ int main(int argc, char** argv) {
   calibrate_cmd->add_option("dir", calibrate_dir, "result directory (with dem/fields.h5) or sweep directory")
       ->required();
   siloapp::add_calibration_options(calibrate_cmd, calibration_options, "");
+  std::string calibrate_target = "cells";
+  siloapp::DischargeArgs discharge;
+  calibrate_cmd->add_option("--target", calibrate_target,
+                            "cells: fit to the DEM's coarse-grained cells; discharge: fit continuum solves of every "
+                            "point to the DEM's observables (--targets)")
+      ->capture_default_str()->check(CLI::IsMember({"cells", "discharge"}));
+  calibrate_cmd->add_option("--model", discharge.model,
+                            "continuum model to calibrate (default: the points' rheology.model)")
+      ->check(CLI::IsMember({"mu_of_I", "mu_of_I_phi_of_I", "nonlocal"}));
+  calibrate_cmd->add_option("--targets", discharge.targets,
+                            "discharge: observables to reproduce, of m_f, sigma_base, sigma_t, y_t, K (default m_f)")
+      ->delimiter(',');
+  calibrate_cmd->add_option("--free", discharge.free,
+                            "discharge: case keys to fit (default: the model's first two, e.g. rheology.mu_2, "
+                            "rheology.mu_s; fewer when there are fewer residuals)")
+      ->delimiter(',');
+  calibrate_cmd->add_option("--bound", discharge.bounds, "discharge: KEY=LO:HI, bounds of a free key (repeatable)");
+  calibrate_cmd->add_option("--start", discharge.start,
+                            "discharge: start from the model's cell calibration (cells, if made), the case's values "
+                            "(case), or a TOML file with the free keys (a [rheology] block)")
+      ->capture_default_str();
+  calibrate_cmd->add_option("--search-cell-size", discharge.search_cell_size,
+                            "discharge: cell size of the search's solves [d] (default: each point's); the result is "
+                            "solved again on the point's grid")
+      ->check(CLI::PositiveNumber);
+  calibrate_cmd->add_option("--max-iterations", discharge.max_iterations, "discharge: most trust-region iterations")
+      ->capture_default_str()->check(CLI::Range(1, 1000));
   std::string reanalyse_dir;
   auto* reanalyse_cmd = app.add_subcommand(
       "reanalyse", "recompute the transition point and the stresses at it from the fields files of a "
@@ -350,6 +377,10 @@ int main(int argc, char** argv) {
     if (*sweep_cmd) {
       sweep_args.report = !no_report;
       return siloapp::cmd_sweep(sweep_args, session);
+    }
+    if (*calibrate_cmd && calibrate_target == "discharge") {
+      discharge.dir = calibrate_dir;
+      return siloapp::cmd_calibrate_discharge(discharge, session);
     }
     if (*calibrate_cmd) {
       if (mpi.rank != 0) return 0;

@@ -29,3 +29,10 @@ siloflow_add_test(test_compare_side_by_side SOURCES test_side_by_side.cpp LABELS
                   TIMEOUT 60)
 siloflow_add_test(test_compare_outlet_profile SOURCES test_outlet_profile.cpp LABELS unit
                   LIBS silo::compare TIMEOUT 60)
+# The discharge calibration's algebra, cache and refusals with an analytic stand-in solver.
+siloflow_add_test(test_compare_discharge_calibration SOURCES test_discharge_calibration.cpp LABELS unit
+                  LIBS silo::compare TIMEOUT 60)
+# The discharge calibration through the program on a tiny silo: round trips, cache, refusals.
+siloflow_add_test(test_compare_discharge_calibration_run SOURCES test_discharge_calibration_run.cpp LABELS case
+                  LIBS silo::compare TIMEOUT 300)
+add_dependencies(test_compare_discharge_calibration_run siloflow)

@@ -1,0 +1,255 @@
+// `siloflow calibrate DIR --target discharge`: a continuum model's parameters fitted to the DEM's
+// discharge (compare/calibration/discharge_calibration.hpp), with the continuum solves made here.
+//
+// The solves of a batch (one parameter set, or the perturbed sets of one Jacobian) are spread
+// over the MPI ranks under mpirun, point k on rank k mod size (PETSc is not thread-safe, so the
+// parallelism is processes, not threads); each rank keeps the last solution of its points and
+// starts the next solve of the point from it (continuum::run_from), which costs a fraction of a
+// solve from rest since the parameters move little between solves.
+#include "compare/app/commands.hpp"
+
+#include <mpi.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "compare/calibration/discharge_calibration.hpp"
+#include "compare/case/case_file.hpp"
+#include "compare/io/atomic_file.hpp"
+#include "continuum/continuum_run.hpp"
+
+namespace siloapp {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr std::size_t kMessageBytes = 240;  // a failure's text carried between ranks
+
+class ContinuumBatchSolver {
+ public:
+  ContinuumBatchSolver(const Session& s, const fs::path& log_dir) : s_(s), log_dir_(log_dir) {}
+
+  std::vector<silo::PointSolution> operator()(const std::vector<silo::SolveRequest>& reqs) {
+    if (!log_.is_open()) {  // on the first solve: invalid input has written nothing
+      fs::create_directories(log_dir_);
+      log_.open(log_dir_ / ("solver_rank" + std::to_string(s_.rank) + ".log"), std::ios::app);
+    }
+    const auto& keys = silo::point_solution_keys();
+    const std::size_t stride = 3 + 2 * keys.size();  // converged, wall, iterations, values, errors
+    std::vector<double> buf(reqs.size() * stride, 0.0);
+    std::vector<char> msg(reqs.size() * kMessageBytes, 0);
+    std::map<std::size_t, int> per_point;
+    for (const auto& q : reqs) ++per_point[q.point];
+    const auto base = warm_;  // every solve of this batch starts from the state before it
+    for (std::size_t k = 0; k < reqs.size(); ++k) {
+      const auto& q = reqs[k];
+      if (static_cast<int>(q.point % static_cast<std::size_t>(s_.size)) != s_.rank) continue;
+      double* b = &buf[k * stride];
+      std::string failure;
+      try {
+        silo::continuum::SolverState state;
+        const auto it = base.find(q.point);
+        log_ << "== " << q.key << " point " << q.point << " cell size " << q.c.continuum.cell_size << "\n";
+        const silo::continuum::ContinuumResult res =
+            q.c.continuum.grid_error || it == base.end() ? silo::continuum::run(q.c, log_, &state)
+                                                         : silo::continuum::run_from(q.c, log_, it->second, &state);
+        const auto& sm = res.summary;
+        const bool converged = sm.value("converged", false);
+        b[0] = converged ? 1 : 0;
+        b[1] = sm.value("wall_seconds", 0.0);
+        b[2] = static_cast<double>(sm.value("steps", 0L));
+        for (std::size_t v = 0; v < keys.size(); ++v) {
+          const auto& x = sm.contains(keys[v]) ? sm[keys[v]] : nlohmann::json();
+          b[3 + v] = x.is_number() ? x.get<double>() : std::nan("");
+          const auto e = sm["grid_error"]["quantities"].value(keys[v], nlohmann::json::object());
+          b[3 + keys.size() + v] = e.is_object() && e.contains("error") && e["error"].is_number() ? e["error"].get<double>()
+                                                                                                : std::nan("");
+        }
+        if (converged && per_point[q.point] == 1) warm_[q.point] = state;
+        if (!converged) failure = "did not converge (see " + log_path() + ")";
+      } catch (const std::exception& e) {
+        failure = e.what();
+      }
+      std::strncpy(&msg[k * kMessageBytes], failure.c_str(), kMessageBytes - 1);
+      log_.flush();
+    }
+    if (s_.mpi) {
+      // Each entry is filled by exactly one rank and zero elsewhere: a sum (and a max over the
+      // bytes of the text) gathers them. NaN + 0 stays NaN.
+      MPI_Allreduce(MPI_IN_PLACE, buf.data(), static_cast<int>(buf.size()), MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+      MPI_Allreduce(MPI_IN_PLACE, msg.data(), static_cast<int>(msg.size()), MPI_CHAR, MPI_MAX, MPI_COMM_WORLD);
+    }
+    std::vector<silo::PointSolution> out(reqs.size());
+    for (std::size_t k = 0; k < reqs.size(); ++k) {
+      const double* b = &buf[k * stride];
+      auto& o = out[k];
+      o.converged = b[0] == 1;
+      o.wall_seconds = b[1];
+      o.iterations = static_cast<long>(b[2]);
+      for (std::size_t v = 0; v < keys.size(); ++v) {
+        o.value[keys[v]] = b[3 + v];
+        o.grid_error[keys[v]] = b[3 + keys.size() + v];
+      }
+      o.failure = std::string(&msg[k * kMessageBytes]);
+    }
+    return out;
+  }
+
+ private:
+  const Session& s_;
+  fs::path log_dir_;
+  std::ofstream log_;
+  std::map<std::size_t, silo::continuum::SolverState> warm_;
+  std::string log_path() const { return "solver_rank" + std::to_string(s_.rank) + ".log"; }
+};
+
+// "key=LO:HI" of --bound.
+std::pair<std::string, std::pair<double, double>> parse_bound(const std::string& text) {
+  const auto eq = text.find('='), colon = text.find(':', eq == std::string::npos ? 0 : eq);
+  if (eq == std::string::npos || colon == std::string::npos)
+    throw silo::CaseError("command line", "--bound", "'" + text + "' is not KEY=LO:HI");
+  try {
+    return {text.substr(0, eq), {std::stod(text.substr(eq + 1, colon - eq - 1)), std::stod(text.substr(colon + 1))}};
+  } catch (const std::exception&) {
+    throw silo::CaseError("command line", "--bound", "'" + text + "': LO and HI must be numbers");
+  }
+}
+
+std::vector<std::string> split_list(const std::vector<std::string>& items) {
+  std::vector<std::string> out;
+  for (const auto& item : items) {
+    std::stringstream ss(item);
+    for (std::string t; std::getline(ss, t, ',');)
+      if (!t.empty()) out.push_back(t);
+  }
+  return out;
+}
+
+// The value of `key` ("rheology.mu_s") in a [rheology] block file, NaN when absent.
+double value_in_block(const fs::path& file, const std::string& key) {
+  try {
+    const toml::table t = toml::parse_file(file.string());
+    const auto dot = key.find('.');
+    if (auto v = t[key.substr(0, dot)][key.substr(dot + 1)].value<double>()) return *v;
+  } catch (const std::exception& e) {
+    throw silo::CaseError(file.string(), key, std::string("cannot read the starting value: ") + e.what());
+  }
+  return std::nan("");
+}
+
+// DIR itself (a result directory with dem/summary.json) or the points of a sweep directory.
+std::vector<fs::path> discharge_point_dirs(const fs::path& dir) {
+  if (fs::exists(dir / "sweep.json")) return sweep_point_dirs(dir);
+  if (!fs::exists(dir / "dem" / "summary.json"))
+    throw silo::CaseError(dir.string(), "(directory)",
+                          "has neither dem/summary.json (a result directory) nor sweep.json (a sweep directory)");
+  return {dir};
+}
+
+}  // namespace
+
+int cmd_calibrate_discharge(const DischargeArgs& a, const Session& s) {
+  const fs::path dir = a.dir;
+  const auto points = silo::load_discharge_points(discharge_point_dirs(dir));
+  silo::DischargeCalibrationOptions o;
+  o.model = a.model.empty() ? points.front().c.rheology.model : a.model;
+  {
+    const auto& models = {"mu_of_I", "mu_of_I_phi_of_I", "nonlocal"};
+    if (std::find(models.begin(), models.end(), o.model) == models.end())
+      throw silo::CaseError("command line", "--model", "unknown model '" + o.model + "' (mu_of_I, mu_of_I_phi_of_I, nonlocal)");
+  }
+  o.targets = a.targets.empty() ? std::vector<std::string>{"m_f"} : split_list(a.targets);
+  o.search_cell_size = a.search_cell_size;
+  o.max_iterations = a.max_iterations;
+  const fs::path out = dir / "calibration" / o.model;
+  o.cache_dir = out / "solves";
+  o.write_cache = s.rank == 0;
+  if (s.rank == 0) o.progress = [](const std::string& line) { std::cerr << line << "\n"; };
+
+  // Free keys: given, or the model's first min(2, residuals) (one residual per point and target).
+  std::vector<std::string> free = split_list(a.free);
+  if (free.empty()) {
+    std::size_t n = 0;
+    for (const auto& t : o.targets) n += t == "K" ? 2 : points.size();
+    const auto d = silo::default_free_parameters(o.model);
+    free.assign(d.begin(), d.begin() + static_cast<long>(std::min<std::size_t>({2, n, d.size()})));
+  }
+  std::map<std::string, std::pair<double, double>> bounds;
+  for (const auto& b : a.bounds) bounds.insert_or_assign(parse_bound(b).first, parse_bound(b).second);
+  // Starting values: the model's cell calibration when it has been made, else the case's.
+  // Starting values: a [rheology] file given, the model's cell calibration when it has been made,
+  // else the case's.
+  fs::path start_file;
+  if (a.start != "cells" && a.start != "case") {
+    start_file = a.start;
+    if (!fs::exists(start_file)) throw silo::CaseError(start_file.string(), "--start", "no such file");
+    o.start_source = "the file " + start_file.string();
+  } else if (const fs::path cells = dir / "calibration" / o.model / "cells" / "rheology.toml";
+             a.start == "cells" && fs::exists(cells)) {
+    start_file = cells;
+    o.start_source = "the cell calibration " + cells.string();
+  } else {
+    o.start_source = "the case's [rheology] (" + points.front().name + ")";
+  }
+  const bool from_cells = !start_file.empty();
+  const nlohmann::json case_json = silo::case_to_json(silo::calibration_case(points.front(), o.model, {}, {}, 0));
+  for (const auto& key : free) {
+    silo::FreeParameter f;
+    f.key = key;
+    const auto dot = key.find('.');
+    if (dot == std::string::npos || !case_json.contains(key.substr(0, dot)) ||
+        !case_json[key.substr(0, dot)].contains(key.substr(dot + 1)) ||
+        !case_json[key.substr(0, dot)][key.substr(dot + 1)].is_number())
+      throw silo::CaseError("command line", "--free", "'" + key + "' is not a numeric case key (siloflow keys)");
+    const auto b = bounds.count(key) ? std::optional(bounds[key]) : silo::default_bounds(key);
+    if (!b) throw silo::CaseError("command line", "--bound " + key, "has no default bounds: give --bound " + key + "=LO:HI");
+    f.lower = b->first;
+    f.upper = b->second;
+    const double from_case = case_json[key.substr(0, dot)][key.substr(dot + 1)].get<double>();
+    const double v = from_cells ? value_in_block(start_file, key) : from_case;
+    f.start = std::isfinite(v) ? v : from_case;
+    // A start on or beyond a bound (the cell calibration's mu_s may be) is moved 1 % inside.
+    const double margin = 0.01 * (f.upper - f.lower);
+    if (f.start <= f.lower || f.start >= f.upper) {
+      const double moved = std::clamp(f.start, f.lower + margin, f.upper - margin);
+      if (s.rank == 0)
+        std::cerr << "calibrate: the start of " << key << " (" << f.start << ") is outside its bounds; starting from "
+                  << moved << "\n";
+      f.start = moved;
+    }
+    o.free.push_back(f);
+  }
+  for (const auto& [key, b] : bounds)
+    if (std::find(free.begin(), free.end(), key) == free.end())
+      throw silo::CaseError("command line", "--bound " + key, "is not a free parameter (--free)");
+
+  auto lock = lock_output_dir(dir, s);
+  silo::continuum::PetscSession petsc(s.petsc_argc, s.petsc_argv);
+  ContinuumBatchSolver solver(s, out);
+  const silo::BatchSolver batch = [&](const std::vector<silo::SolveRequest>& r) { return solver(r); };
+  const silo::DischargeCalibrationResult r = silo::calibrate_discharge(points, o, batch);
+  if (s.rank == 0) {
+    silo::write_file_atomically(out / "discharge.json", silo::discharge_calibration_json(r, o, points).dump(1) + "\n");
+    if (!r.value.empty()) silo::write_file_atomically(out / "rheology.toml", silo::discharge_rheology_toml(r, o, points));
+    std::cout << "calibrate " << o.model << " (discharge, " << r.n_residuals << " residuals): ";
+    for (std::size_t j = 0; j < r.value.size(); ++j)
+      std::cout << (j ? ", " : "") << r.free[j].key << " " << r.value[j] << " +- " << r.error[j];
+    std::cout << "; chi2 " << r.final_grid.chi2 << ", " << r.solves_made << " solves made, " << r.solves_cached
+              << " cached\nwrote " << (out / "discharge.json").string() << "\n";
+  }
+  if (r.status != "ok") {
+    if (s.rank == 0) std::cerr << "calibrate: cannot fit: " << r.message << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace siloapp

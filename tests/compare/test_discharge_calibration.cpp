@@ -1,0 +1,242 @@
+// The discharge calibration's algebra, cache and refusals (compare/calibration/
+// discharge_calibration.hpp) with an analytic stand-in for the continuum: the "solve" of a point
+// returns m_f = A (D - k)^(3/2) with A = 2 mu_2 / mu_s and k = 1 + mu_s, so that both parameters
+// are determined by m_f over three orifices. The continuum itself is exercised by
+// test_discharge_calibration_run.cpp.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+#include "compare/calibration/discharge_calibration.hpp"
+#include "compare/case/case_file.hpp"
+
+namespace fs = std::filesystem;
+using namespace silo;
+
+namespace {
+
+double model_rate(double D, double mu_s, double mu_2) { return 2 * mu_2 / mu_s * std::pow(D - 1 - mu_s, 1.5); }
+
+constexpr double kTrueMuS = 0.3, kTrueMu2 = 0.7, kRelativeError = 0.01;
+
+std::vector<DischargePoint> points(std::vector<double> orifices) {
+  std::vector<DischargePoint> out;
+  for (double D : orifices) {
+    DischargePoint p;
+    p.name = "D" + std::to_string(static_cast<int>(D));
+    p.dir = p.name;
+    p.c = parse_case("[silo]\nwidth = 40.0\nfill_height = 20.0\norifice = " + std::to_string(D) +
+                         "\n[rheology]\nmu_s = 0.3\nmu_2 = 0.7\n",
+                     p.name);
+    const double m = model_rate(D, kTrueMuS, kTrueMu2);
+    p.dem = {{"mass_flow_rate", m}, {"mass_flow_rate_stderr", kRelativeError * m}};
+    out.push_back(p);
+  }
+  return out;
+}
+
+struct Counter {
+  int calls = 0;      // requests solved
+  int fail_after = -1;  // throw (an interruption) once this many are solved
+};
+
+BatchSolver analytic(Counter& n) {
+  return [&n](const std::vector<SolveRequest>& reqs) {
+    std::vector<PointSolution> out;
+    for (const auto& q : reqs) {
+      if (n.fail_after >= 0 && n.calls >= n.fail_after) throw std::runtime_error("interrupted");
+      ++n.calls;
+      PointSolution s;
+      s.converged = true;
+      for (const auto& k : point_solution_keys()) s.value[k] = s.grid_error[k] = std::nan("");
+      s.value["mass_flow_rate"] = model_rate(q.c.silo.orifice, q.c.rheology.mu_s, q.c.rheology.mu_2);
+      out.push_back(s);
+    }
+    return out;
+  };
+}
+
+DischargeCalibrationOptions options(double start_mu_s, double start_mu_2) {
+  DischargeCalibrationOptions o;
+  if (std::getenv("SILOFLOW_TEST_VERBOSE")) o.progress = [](const std::string& l) { std::cerr << l << "\n"; };
+  o.model = "mu_of_I";
+  o.free = {{"rheology.mu_s", 0.05, 0.6, start_mu_s}, {"rheology.mu_2", 0.61, 2.0, start_mu_2}};
+  return o;
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("siloflow_discharge_" + name);
+  fs::remove_all(d);
+  return d;
+}
+
+}  // namespace
+
+TEST(DischargeCalibration, RecoversKnownParametersWithinTheirStandardErrors) {
+  Counter n;
+  const auto r = calibrate_discharge(points({6, 9, 14}), options(0.2, 0.9), analytic(n));
+  ASSERT_EQ(r.status, "ok") << r.message;
+  ASSERT_EQ(r.value.size(), 2u);
+  // Noise-free data: the fit lands on the truth to the convergence test's precision (it stops
+  // when a step moves each parameter by less than 0.1 standard errors), inside 0.1 sigma.
+  EXPECT_LT(std::abs(r.value[0] - kTrueMuS), 0.1 * r.error[0]) << r.value[0] << " +- " << r.error[0];
+  EXPECT_LT(std::abs(r.value[1] - kTrueMu2), 0.1 * r.error[1]) << r.value[1] << " +- " << r.error[1];
+  EXPECT_LT(r.final_grid.chi2, 1.0);  // the minimum is 0: within one sigma of it
+  EXPECT_EQ(r.dof, 1u);
+  // The errors against (J^T J)^-1 with J from the model's exact derivatives at the truth: the
+  // forward differences (step 1 % of the parameter) are accurate to O(step) = a few per cent.
+  Eigen::Matrix<double, 3, 2> J;
+  const double Ds[3] = {6, 9, 14};
+  for (int i = 0; i < 3; ++i) {
+    const double m = model_rate(Ds[i], kTrueMuS, kTrueMu2), s = kRelativeError * m, x = Ds[i] - 1 - kTrueMuS;
+    J(i, 0) = (-m / kTrueMuS - 1.5 * 2 * kTrueMu2 / kTrueMuS * std::sqrt(x)) / s;  // d m / d mu_s
+    J(i, 1) = m / kTrueMu2 / s;                                                     // d m / d mu_2
+  }
+  const Eigen::Matrix2d C = (J.transpose() * J).inverse();
+  EXPECT_NEAR(r.error[0], std::sqrt(C(0, 0)), 0.05 * std::sqrt(C(0, 0)));
+  EXPECT_NEAR(r.error[1], std::sqrt(C(1, 1)), 0.05 * std::sqrt(C(1, 1)));
+  EXPECT_NEAR(r.correlation[0][1], C(0, 1) / std::sqrt(C(0, 0) * C(1, 1)), 0.01);
+  EXPECT_NEAR(r.correlation[0][1], r.correlation[1][0], 1e-12);
+  EXPECT_NEAR(r.correlation[0][0], 1.0, 1e-12);
+}
+
+TEST(DischargeCalibration, ResidualsAreWeightedByBothSidesErrors) {
+  auto pts = points({6, 9, 14});
+  Counter n;
+  auto solve = [&n](const std::vector<SolveRequest>& reqs) {
+    auto out = analytic(n)(reqs);
+    for (auto& s : out) s.grid_error["mass_flow_rate"] = 0.5;  // the continuum's error, absolute
+    return out;
+  };
+  auto o = options(0.3, 0.7);
+  o.free.pop_back();  // mu_s only: already at the truth, so mu_2 = 0.7 is exact too
+  const auto r = calibrate_discharge(pts, o, solve);
+  ASSERT_EQ(r.status, "ok") << r.message;
+  ASSERT_EQ(r.final_grid.residuals.size(), 3u);
+  const auto& e = r.final_grid.residuals[1];
+  EXPECT_EQ(e.continuum_error_source, "2h estimate");
+  EXPECT_DOUBLE_EQ(e.continuum_error, 0.5);
+  EXPECT_DOUBLE_EQ(e.dem_error, kRelativeError * e.dem);
+  EXPECT_NEAR(e.residual, (e.continuum - e.dem) / std::hypot(e.dem_error, 0.5), 1e-12);
+}
+
+TEST(DischargeCalibration, PointsWithoutAGridErrorBorrowTheNearestRelativeError) {
+  Counter n;
+  auto solve = [&n](const std::vector<SolveRequest>& reqs) {
+    auto out = analytic(n)(reqs);
+    for (std::size_t k = 0; k < reqs.size(); ++k)  // only D = 14 has a 2h estimate: 2 % of its m_f
+      if (reqs[k].c.silo.orifice == 14) out[k].grid_error["mass_flow_rate"] = 0.02 * out[k].value["mass_flow_rate"];
+    return out;
+  };
+  auto o = options(0.3, 0.7);
+  o.free.pop_back();
+  const auto r = calibrate_discharge(points({9, 14}), o, solve);
+  ASSERT_EQ(r.status, "ok") << r.message;
+  const auto& e9 = r.final_grid.residuals[0];
+  EXPECT_EQ(e9.continuum_error_source, "borrowed from D14 (relative)");
+  EXPECT_NEAR(e9.continuum_error, 0.02 * model_rate(9, kTrueMuS, kTrueMu2), 1e-9);
+}
+
+TEST(DischargeCalibration, MoreFreeParametersThanResidualsIsRefusedWithTheReason) {
+  Counter n;
+  const auto r = calibrate_discharge(points({14}), options(0.2, 0.9), analytic(n));
+  EXPECT_EQ(r.status, "too_few_residuals");
+  EXPECT_NE(r.message.find("cannot fit 2 free parameter(s) to 1 residual(s)"), std::string::npos) << r.message;
+  EXPECT_TRUE(r.value.empty());
+}
+
+TEST(DischargeCalibration, AParameterDrivenToItsBoundIsReported) {
+  Counter n;
+  auto o = options(0.3, 0.9);
+  o.free.erase(o.free.begin());  // mu_2 only, bounded below the truth's need
+  o.free[0].lower = 1.0;          // every mu_2 >= 1 gives a too high m_f: the fit runs into the bound
+  o.free[0].start = 1.2;
+  const auto r = calibrate_discharge(points({6, 9, 14}), o, analytic(n));
+  EXPECT_EQ(r.status, "at_bound") << r.message;
+  EXPECT_NE(r.message.find("rheology.mu_2"), std::string::npos);
+  EXPECT_NEAR(r.value[0], 1.0, 1e-3 * 1.0);
+}
+
+TEST(DischargeCalibration, ARerunSolvesNothingAndAnInterruptedOneResumes) {
+  const fs::path cache = fresh_dir("cache");
+  auto o = options(0.2, 0.9);
+  o.cache_dir = cache;
+  Counter first;
+  const auto r1 = calibrate_discharge(points({6, 9, 14}), o, analytic(first));
+  ASSERT_EQ(r1.status, "ok");
+  EXPECT_GT(first.calls, 0);
+  EXPECT_EQ(static_cast<std::size_t>(first.calls), r1.solves_made);
+
+  Counter again;
+  const auto r2 = calibrate_discharge(points({6, 9, 14}), o, analytic(again));
+  EXPECT_EQ(again.calls, 0) << "every solve of the same inputs is in the cache";
+  EXPECT_EQ(r2.solves_made, 0u);
+  EXPECT_DOUBLE_EQ(r2.value[0], r1.value[0]);
+  EXPECT_DOUBLE_EQ(r2.value[1], r1.value[1]);
+
+  // Interrupted after half of the solves: the rerun makes only the other half.
+  const fs::path cache2 = fresh_dir("resume");
+  o.cache_dir = cache2;
+  Counter cut;
+  cut.fail_after = first.calls / 2;
+  EXPECT_THROW(calibrate_discharge(points({6, 9, 14}), o, analytic(cut)), std::runtime_error);
+  Counter rest;
+  const auto r3 = calibrate_discharge(points({6, 9, 14}), o, analytic(rest));
+  ASSERT_EQ(r3.status, "ok");
+  // The solves of the batch in flight when it stopped are lost (a batch is stored when it
+  // returns): at most one Jacobian's, 2 parameters x 3 points.
+  EXPECT_GE(rest.calls, first.calls - first.calls / 2);
+  EXPECT_LE(rest.calls, first.calls - first.calls / 2 + 6);
+  EXPECT_DOUBLE_EQ(r3.value[0], r1.value[0]);
+  fs::remove_all(cache);
+  fs::remove_all(cache2);
+}
+
+TEST(DischargeCalibration, ADamagedCacheEntryNamesTheFile) {
+  const fs::path cache = fresh_dir("damaged");
+  fs::create_directories(cache);
+  { std::ofstream(cache / "0123456789abcdef.json") << "{ not json"; }
+  auto o = options(0.2, 0.9);
+  o.cache_dir = cache;
+  Counter n;
+  try {
+    calibrate_discharge(points({6, 9, 14}), o, analytic(n));
+    FAIL() << "a damaged cache entry must be an error";
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("0123456789abcdef.json"), std::string::npos) << e.what();
+  }
+  fs::remove_all(cache);
+}
+
+TEST(DischargeCalibration, InvalidOptionsNameTheOption) {
+  Counter n;
+  auto o = options(0.2, 0.9);
+  o.targets = {"m_f", "flow"};
+  EXPECT_THROW(calibrate_discharge(points({6, 9}), o, analytic(n)), CaseError);
+  o = options(0.7, 0.9);  // mu_s start above its upper bound 0.6
+  try {
+    calibrate_discharge(points({6, 9}), o, analytic(n));
+    FAIL();
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("rheology.mu_s"), std::string::npos) << e.what();
+  }
+  o = options(0.2, 0.9);
+  o.targets = {"K"};  // needs >= 3 fill heights at one orifice
+  EXPECT_THROW(calibrate_discharge(points({6, 9, 14}), o, analytic(n)), CaseError);
+}
+
+TEST(DischargeCalibration, CacheKeysAreStableAndSeeTheCase) {
+  const Case a = parse_case("[silo]\norifice = 6.0\n", "a");
+  const Case b = parse_case("[silo]\norifice = 6.0\n[rheology]\nmu_2 = 0.61\n", "a");
+  EXPECT_EQ(solve_cache_key(a, false), solve_cache_key(a, false));
+  EXPECT_NE(solve_cache_key(a, false), solve_cache_key(b, false));
+  EXPECT_NE(solve_cache_key(a, false), solve_cache_key(a, true));
+  EXPECT_EQ(solve_cache_key(a, false).size(), 16u);
+}

@@ -1,0 +1,126 @@
+// `siloflow calibrate DIR --target discharge` through the program, with the real continuum on a
+// tiny silo (W = 16, H = 10, D = 4, 6, 8 at h = 0.5: ~0.2 s a solve): "DEM" results made by the
+// continuum itself with known parameters are fitted back (a synthetic round trip per model), a
+// rerun solves nothing, and the calibrations that cannot fit say why with exit 1.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "tests/compare/run_program.hpp"
+
+namespace fs = std::filesystem;
+using silo::testing::read;
+using silo::testing::siloflow;
+
+namespace {
+
+const fs::path kRoot = fs::temp_directory_path() / "siloflow_discharge_run_test";
+
+// A sweep-like directory: points/P<D>/ with case.toml and a dem/summary.json holding the
+// continuum's own observables with 1 % standard errors.
+fs::path make_synthetic(const std::string& name, const std::string& model, const std::string& truth_key,
+                        double truth, const std::vector<int>& orifices) {
+  const fs::path dir = kRoot / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  {
+    std::ofstream(dir / "base.toml") << "[silo]\nwidth = 16.0\norifice = 6.0\nfill_height = 10.0\n"
+                                     << "[continuum]\ncell_size = 0.5\n[rheology]\nmodel = \"" << model << "\"\n";
+  }
+  nlohmann::json sweep = {{"points", nlohmann::json::array()}};
+  for (int D : orifices) {
+    const fs::path p = dir / "points" / ("P" + std::to_string(D));
+    const auto r = siloflow("continuum '" + (dir / "base.toml").string() + "' --set silo.orifice=" + std::to_string(D) +
+                                " --set " + truth_key + "=" + std::to_string(truth) + " --out '" + p.string() + "'",
+                            dir / ("make_" + std::to_string(D) + ".log"));
+    EXPECT_EQ(r.status, 0) << r.output;
+    const auto s = nlohmann::json::parse(read(p / "continuum" / "summary.json"));
+    nlohmann::json dem;
+    for (const char* k : {"mass_flow_rate", "sigma_yy_base_mean", "sigma_yy_at_y_t_axis", "y_t_axis"}) {
+      dem[k] = s[k];
+      dem[std::string(k) + "_stderr"] = s[k].is_number() ? nlohmann::json(0.01 * std::abs(s[k].get<double>())) : nlohmann::json();
+    }
+    dem["phi_bulk"] = s["bulk_density"];
+    fs::create_directories(p / "dem");
+    std::ofstream(p / "dem" / "summary.json") << dem.dump();
+    sweep["points"].push_back({{"dir", "points/P" + std::to_string(D)}});
+  }
+  std::ofstream(dir / "sweep.json") << sweep.dump();
+  return dir;
+}
+
+void round_trip(const std::string& model, const std::string& key, double truth, double start) {
+  const fs::path dir = make_synthetic("round_trip_" + model, model, key, truth, {4, 6, 8});
+  std::ofstream(dir / "start.toml") << "[" << key.substr(0, key.find('.')) << "]\n"
+                                    << key.substr(key.find('.') + 1) << " = " << start << "\n";
+  const auto r = siloflow("calibrate '" + dir.string() + "' --target discharge --model " + model + " --free " + key +
+                              " --start '" + (dir / "start.toml").string() + "'",
+                          dir / "calibrate.log");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto j = nlohmann::json::parse(read(dir / "calibration" / model / "discharge.json"));
+  ASSERT_EQ(j["status"], "ok");
+  const auto& p = j["parameters"][0];
+  EXPECT_EQ(p["key"], key);
+  const double value = p["value"].get<double>(), err = p["stderr"].get<double>();
+  // Exact synthetic data: the fit must come back to the truth within one standard error; the
+  // solves start from other solutions (warm starts), so the "data" are reproduced only to the
+  // solver's tolerance, far below the 1 % errors.
+  EXPECT_LT(std::abs(value - truth), err) << model << ": " << value << " +- " << err << " against " << truth;
+  EXPECT_GT(err, 0);
+  EXPECT_TRUE(fs::exists(dir / "calibration" / model / "rheology.toml"));
+  EXPECT_NE(read(dir / "calibration" / model / "rheology.toml").find("[rheology]"), std::string::npos);
+
+  // The same command again: every solve is in the cache.
+  const auto again = siloflow("calibrate '" + dir.string() + "' --target discharge --model " + model + " --free " + key +
+                                  " --start '" + (dir / "start.toml").string() + "'",
+                              dir / "again.log");
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_NE(again.output.find(" 0 solves made"), std::string::npos) << again.output;
+  const auto j2 = nlohmann::json::parse(read(dir / "calibration" / model / "discharge.json"));
+  EXPECT_DOUBLE_EQ(j2["parameters"][0]["value"].get<double>(), value);
+}
+
+}  // namespace
+
+TEST(DischargeCalibrationRun, MuOfIRoundTripRecoversMu2) { round_trip("mu_of_I", "rheology.mu_2", 0.75, 0.6); }
+
+TEST(DischargeCalibrationRun, NonlocalRoundTripRecoversTheAmplitude) {
+  round_trip("nonlocal", "rheology.nonlocal_A", 0.48, 0.8);
+}
+
+TEST(DischargeCalibrationRun, MoreParametersThanPointsIsRefusedWithExit1AndTheReason) {
+  const fs::path dir = make_synthetic("too_many", "mu_of_I", "rheology.mu_2", 0.75, {6});
+  const auto r = siloflow("calibrate '" + dir.string() + "' --target discharge --free rheology.mu_2,rheology.mu_s",
+                          dir / "calibrate.log");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("cannot fit 2 free parameter(s) to 1 residual(s)"), std::string::npos) << r.output;
+}
+
+TEST(DischargeCalibrationRun, ASolveThatFailsSaysSoWithExit1) {
+  // The compressible model does not converge on this silo (docs/continuum-numerics.md section
+  // 12): its calibration must stop at the first solve, naming the point.
+  const fs::path dir = make_synthetic("fails", "mu_of_I", "rheology.mu_2", 0.75, {6});
+  const auto f = siloflow("calibrate '" + dir.string() + "' --target discharge --model mu_of_I_phi_of_I --free rheology.mu_2",
+                          dir / "calibrate.log");
+  EXPECT_EQ(f.status, 1) << f.output;
+  EXPECT_NE(f.output.find("cannot fit: the continuum solve of P6"), std::string::npos) << f.output;
+}
+
+TEST(DischargeCalibrationRun, InvalidInputIsExit2NamingTheOption) {
+  const fs::path dir = make_synthetic("invalid", "mu_of_I", "rheology.mu_2", 0.75, {6});
+  auto r = siloflow("calibrate '" + dir.string() + "' --target discharge --free rheology.no_such_key", dir / "a.log");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--free"), std::string::npos) << r.output;
+  r = siloflow("calibrate '" + dir.string() + "' --target discharge --free rheology.mu_2 --bound rheology.mu_2=1:0.5",
+               dir / "b.log");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("rheology.mu_2"), std::string::npos) << r.output;
+  r = siloflow("calibrate '" + dir.string() + "' --target discharge --targets m_f,flow", dir / "c.log");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("flow"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "calibration" / "mu_of_I" / "discharge.json")) << "nothing written on invalid input";
+}
