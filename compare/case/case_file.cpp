@@ -503,6 +503,34 @@ bool same_case_text(const std::string& toml_text, const Case& c) {
   }
 }
 
+nlohmann::json checked_case_value(const std::string& key, const std::string& value_toml,
+                                  const std::string& origin, const std::string& where) {
+  const auto dot = key.rfind('.');
+  const KeyDef* def = dot == std::string::npos ? nullptr : find_key(key.substr(0, dot), key.substr(dot + 1));
+  if (!def)
+    throw CaseError(origin, where, "'" + key + "' is not a case key (`siloflow keys` lists them)");
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + value_toml);
+  } catch (const toml::parse_error& e) {
+    throw CaseError(origin, where, key + " = " + value_toml + ": " + std::string(e.description()));
+  }
+  // The schema's own checks, their messages prefixed so that the key and the value are both named
+  // (a type error alone would say only "expected a real, got a string").
+  try {
+    const Value v = to_value(*def, *parsed.get("v"), origin, key);
+    check_range(*def, v, origin, key);
+    nlohmann::json out;
+    std::visit([&](const auto& x) { out = x; }, v);
+    return out;
+  } catch (const CaseError& e) {
+    const std::string prefix = origin + ": key '" + key + "': ";
+    const std::string what = e.what();
+    const std::string reason = what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what;
+    throw CaseError(origin, where, key + " = " + value_toml + ": " + reason);
+  }
+}
+
 const std::vector<CaseKeyInfo>& case_schema() {
   static const std::vector<CaseKeyInfo> infos = [] {
     std::vector<CaseKeyInfo> v;

@@ -50,6 +50,14 @@ nlohmann::json case_to_json(const Case& c);
 // before a key was added (its default then) still matches. Unreadable text does not match.
 bool same_case_text(const std::string& toml_text, const Case& c);
 
+// One value for the schema key `key` ("section.key") given as TOML value text ("0.3", "\"clamp\""),
+// checked as a case file checks it (type, then range or choices; integers accepted for reals) and
+// returned typed (a real as a double). Sweeps check their varied values with it before anything
+// runs. Throws CaseError(origin, where, reason), the reason naming the key and the value; a key
+// the schema does not know is an error too.
+nlohmann::json checked_case_value(const std::string& key, const std::string& value_toml,
+                                  const std::string& origin, const std::string& where);
+
 // Every key of the schema, for docs/cases.md and `siloflow check --keys`.
 const std::vector<CaseKeyInfo>& case_schema();
 

@@ -11,7 +11,13 @@
 //   calibrated = false           # optional: also the continuum with the mu(I) calibrated from the
 //                                # sweep's pooled DEM fields (default false; `sweep --calibrated`)
 //
-// The points are the product of the two lists. Validation is as strict as for case files: an
+//   [sweep.vary]                 # optional: any other case key and its values
+//   "contact.tangential_damping_ratio" = [0.3, 1, 3]
+//   "contact.wall_tangential_damping_ratio" = [0.3, 1, 3]
+//   combine = "product"          # or "zip": the i-th value of every key together (equal lengths)
+//
+// The points are the product of the orifice and fill-height lists, for each combination of the
+// varied values (combinations outermost, in the file's key order). Validation is as strict as for case files: an
 // unknown key, a wrong type, an empty list, a repeated value or a point whose case is invalid is a
 // CaseError naming the sweep file and the key (the CLI exits with code 2 and writes nothing).
 #pragma once
@@ -20,14 +26,27 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "compare/case/case.hpp"
 
 namespace silo {
 
+// One key of [sweep.vary]: its values as the schema types them (a real as a double).
+struct SweepAxis {
+  std::string key;                     // "section.key"
+  std::vector<nlohmann::json> values;  // in the listed order, distinct
+  std::string label;                   // in point names: the key's leaf ("tangential_damping_ratio"),
+                                       // or "section_key" where two varied keys share a leaf
+};
+
 struct SweepPoint {
   double orifice = 0, fill_height = 0;  // D, H [d]
-  std::string dir;                      // "points/H<H>_D<D>", relative to the sweep directory
-  Case c;                               // the point's case, validated (case_file rules)
+  // The point's value of each varied key ({"contact.friction": 0.5, ...}); empty when nothing
+  // is varied. Points with equal `varied` form one group of the fits.
+  nlohmann::json varied = nlohmann::json::object();
+  std::string dir;  // "points/H<H>_D<D>[_<label>_<value>...]", relative to the sweep directory
+  Case c;           // the point's case, validated (case_file rules)
 };
 
 struct SweepSpec {
@@ -39,14 +58,23 @@ struct SweepSpec {
   bool continuum = true;
   bool dem = true;
   bool calibrated = false;
-  std::vector<SweepPoint> points;      // fill height major, orifice minor, in the listed order
+  std::vector<SweepAxis> vary;         // [sweep.vary] in the file's order; empty: nothing varied
+  std::string combine = "product";     // "product" or "zip" (of the varied keys' lists)
+  // Each combination of the varied values, then fill height, then orifice, in the listed orders.
+  std::vector<SweepPoint> points;
 };
 
 // "H<H>_D<D>" with the shortest exact decimal form of each (e.g. H250_D9.5).
 std::string sweep_point_name(double fill_height, double orifice);
 
+// A varied value as point names and tables write it: a number's shortest exact decimal ("0.3",
+// "10"), a boolean's true/false, a string as it is.
+std::string sweep_value_text(const nlohmann::json& value);
+
 // Parses and validates; the base case is read from disk and every point's case is built from it
-// (base, then `set`, then silo.orifice and silo.fill_height) and checked. `extra_overrides`
+// (base, then `set`, then the varied values, then silo.orifice and silo.fill_height) and checked.
+// Every varied value is checked against its key's schema first; a varied key that is
+// silo.orifice or silo.fill_height, or that `set` or `extra_overrides` also set, is refused. `extra_overrides`
 // (the command line's --set) are applied after `set`. Throws CaseError.
 SweepSpec parse_sweep(const std::string& toml_text, const std::filesystem::path& file,
                       const std::vector<std::string>& extra_overrides = {});

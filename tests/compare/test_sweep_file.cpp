@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "compare/case/case_file.hpp"
 #include "compare/sweep/sweep_file.hpp"
@@ -94,6 +95,114 @@ TEST_F(SweepFile, InvalidInputNamesTheFileAndTheKey) {
   expect_error("orifice = [9]\n" + base, "orifice");                           // top-level key
   expect_error(base + "orifice = [9]\n[dem]\nruns = 2\n", "dem");              // other section
   expect_error("[sweep\n", "line 1, column 7");                                // TOML syntax
+}
+
+// [sweep.vary]: the product of the varied keys' lists (the last key fastest), each combination
+// outside the fill heights and orifices; names with the keys' leaves; values typed by the schema.
+TEST_F(SweepFile, VariedKeysAreAProductByDefault) {
+  const auto s = parse_sweep("[sweep]\nbase = \"../cases/base.toml\"\norifice = [9, 10]\n"
+                             "[sweep.vary]\n\"contact.tangential_damping_ratio\" = [0.3, 1, 3]\n"
+                             "\"rheology.model\" = [\"mu_of_I\", \"nonlocal\"]\n", file());
+  ASSERT_EQ(s.vary.size(), 2u);
+  EXPECT_EQ(s.combine, "product");
+  EXPECT_EQ(s.vary[0].key, "contact.tangential_damping_ratio");  // the file's order
+  EXPECT_EQ(s.vary[0].label, "tangential_damping_ratio");
+  EXPECT_TRUE(s.vary[0].values[1].is_number_float());  // 1 is a real for a real key
+  ASSERT_EQ(s.points.size(), 3u * 2u * 2u);
+  EXPECT_EQ(s.points[0].dir, "points/H50_D9_tangential_damping_ratio_0.3_model_mu_of_I");
+  EXPECT_EQ(s.points[1].dir, "points/H50_D10_tangential_damping_ratio_0.3_model_mu_of_I");
+  EXPECT_EQ(s.points[2].dir, "points/H50_D9_tangential_damping_ratio_0.3_model_nonlocal");
+  EXPECT_EQ(s.points[4].dir, "points/H50_D9_tangential_damping_ratio_1_model_mu_of_I");
+  const auto& p = s.points[11];
+  EXPECT_DOUBLE_EQ(p.c.contact.tangential_damping_ratio, 3);
+  EXPECT_EQ(p.c.rheology.model, "nonlocal");
+  EXPECT_DOUBLE_EQ(p.orifice, 10);
+  EXPECT_EQ(p.varied, (nlohmann::json{{"contact.tangential_damping_ratio", 3.0}, {"rheology.model", "nonlocal"}}));
+  EXPECT_EQ(p.c.name, "s_H50_D10_tangential_damping_ratio_3_model_nonlocal");
+}
+
+TEST_F(SweepFile, ZippedKeysTakeTheIthValueOfEach) {
+  // Dotted keys (unquoted) are the same keys as quoted ones.
+  const auto s = parse_sweep("[sweep]\nbase = \"../cases/base.toml\"\n"
+                             "[sweep.vary]\ncombine = \"zip\"\ncontact.tangential_damping_ratio = [0.3, 10]\n"
+                             "contact.wall_tangential_damping_ratio = [1, 0.5]\n", file());
+  EXPECT_EQ(s.combine, "zip");
+  ASSERT_EQ(s.points.size(), 2u);  // no orifice or fill-height list: the base's D and H
+  EXPECT_EQ(s.points[1].dir, "points/H50_D14_tangential_damping_ratio_10_wall_tangential_damping_ratio_0.5");
+  EXPECT_DOUBLE_EQ(s.points[1].c.contact.tangential_damping_ratio, 10);
+  EXPECT_DOUBLE_EQ(s.points[1].c.contact.wall_tangential_damping_ratio, 0.5);
+  EXPECT_DOUBLE_EQ(s.points[0].c.contact.wall_tangential_damping_ratio, 1);
+}
+
+TEST_F(SweepFile, KeysSharingALeafAreNamedWithTheirSection) {
+  const auto s = parse_sweep("[sweep]\nbase = \"../cases/base.toml\"\n[sweep.vary]\n"
+                             "\"silo.width\" = [40]\n\"coarse_graining.width\" = [1, 2]\n", file());
+  EXPECT_EQ(s.points[1].dir, "points/H50_D14_silo_width_40_coarse_graining_width_2");
+}
+
+TEST_F(SweepFile, InvalidVariedValuesNameTheKeyAndTheValue) {
+  const std::string base = "[sweep]\nbase = \"../cases/base.toml\"\norifice = [9]\n[sweep.vary]\n";
+  auto expect_vary_error = [&](const std::string& vary, const std::string& key, const std::string& text,
+                               const std::vector<std::string>& extra = {}) {
+    try {
+      (void)parse_sweep(base + vary, file(), extra);
+      ADD_FAILURE() << "no error for:\n" << vary;
+    } catch (const CaseError& e) {
+      EXPECT_EQ(e.file(), file().string()) << e.what();
+      EXPECT_EQ(e.key(), key) << e.what();
+      EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+    }
+  };
+  const std::string tdr = "\"contact.tangential_damping_ratio\"";
+  expect_vary_error(tdr + " = [1, -1]\n", "sweep.vary.contact.tangential_damping_ratio[1]",
+                    "contact.tangential_damping_ratio = -1: value -1 is outside the allowed range [0, inf)");
+  expect_vary_error(tdr + " = [\"x\"]\n", "sweep.vary.contact.tangential_damping_ratio[0]",
+                    "contact.tangential_damping_ratio = 'x': expected a real, got a string");
+  expect_vary_error("\"rheology.model\" = [\"mu_of_X\"]\n", "sweep.vary.rheology.model[0]", "\"mu_of_X\" is not one of");
+  expect_vary_error("\"dem.runs\" = [2.5]\n", "sweep.vary.dem.runs[0]", "dem.runs = 2.5: expected a");
+  expect_vary_error("\"contact.nope\" = [1]\n", "sweep.vary.contact.nope[0]", "'contact.nope' is not a case key");
+  expect_vary_error(tdr + " = [1, 1.0]\n", "sweep.vary.contact.tangential_damping_ratio[1]", "is repeated");
+  expect_vary_error(tdr + " = []\n", "sweep.vary.contact.tangential_damping_ratio", "empty");
+  expect_vary_error(tdr + " = 1\n", "sweep.vary.contact.tangential_damping_ratio", "expected an array");
+  expect_vary_error("\"silo.orifice\" = [9, 10]\n", "sweep.vary.silo.orifice", "sweep.orifice");
+  expect_vary_error("\"silo.fill_height\" = [50]\n", "sweep.vary.silo.fill_height", "sweep.fill_height");
+  expect_vary_error("combine = \"cross\"\n" + tdr + " = [1]\n", "sweep.vary.combine", "\"cross\"");
+  expect_vary_error("combine = \"zip\"\n" + tdr + " = [1, 2]\n\"contact.friction\" = [0.5]\n",
+                    "sweep.vary.combine", "equal length");
+  expect_vary_error("combine = \"zip\"\n", "sweep.vary", "names no case key");
+  // A point whose case is invalid only with its varied value: named by the varied key.
+  expect_vary_error("\"dem.block_time\" = [1, 1000]\n", "sweep.vary.dem.block_time", "dem.block_time = 1000");
+  // Varied and set at once: refused, whichever sets it.
+  expect_vary_error(tdr + " = [1]\n", "sweep.vary.contact.tangential_damping_ratio", "--set",
+                    {"contact.tangential_damping_ratio=2"});
+  try {
+    (void)parse_sweep("[sweep]\nbase = \"../cases/base.toml\"\nset = [\"contact.friction = 0.3\"]\n"
+                      "[sweep.vary]\n\"contact.friction\" = [0.5]\n", file());
+    ADD_FAILURE() << "a key both set and varied was accepted";
+  } catch (const CaseError& e) {
+    EXPECT_EQ(e.key(), "sweep.vary.contact.friction");
+    EXPECT_NE(std::string(e.what()).find("sweep.set"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(SweepFile, InvalidVariedValueOnTheCommandLineExitsWithCode2NamingIt) {
+  fs::create_directories(file().parent_path());
+  std::ofstream(file()) << "[sweep]\nbase = \"../cases/base.toml\"\norifice = [9]\n[sweep.vary]\n"
+                           "\"contact.wall_tangential_damping_ratio\" = [0.3, -2]\n";
+  const auto out = dir_ / "out_vary";
+  const auto log = dir_ / "vary.log";
+  const std::string cmd = std::string(SILOFLOW_BINARY_DIR) + "/bin/siloflow sweep '" + file().string() +
+                          "' --out '" + out.string() + "' > '" + log.string() + "' 2>&1";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_FALSE(fs::exists(out));
+  std::ifstream in(log);
+  std::ostringstream buf;
+  buf << in.rdbuf();
+  const std::string text = buf.str();
+  EXPECT_NE(text.find("sweep.vary.contact.wall_tangential_damping_ratio[1]"), std::string::npos) << text;
+  EXPECT_NE(text.find("= -2"), std::string::npos) << text;
 }
 
 TEST_F(SweepFile, CommandLineExitsWithCode2AndWritesNothing) {
