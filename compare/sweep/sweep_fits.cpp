@@ -107,6 +107,21 @@ double mean_of(const std::vector<double>& v) {
   return n ? s / static_cast<double>(n) : kNaN;
 }
 
+// The standard error of mean_of: the sample standard deviation over sqrt(n) of the finite values,
+// NaN for fewer than two. For y_t0 over fill heights it holds the noise and any trend with H (the
+// paper's y_t0 is independent of H), the same rule on the DEM and the deterministic continuum.
+double stderr_of_mean(const std::vector<double>& v) {
+  const double m = mean_of(v);
+  double ss = 0;
+  std::size_t n = 0;
+  for (double x : v)
+    if (std::isfinite(x)) {
+      ss += (x - m) * (x - m);
+      ++n;
+    }
+  return n < 2 ? kNaN : std::sqrt(ss / static_cast<double>(n - 1) / static_cast<double>(n));
+}
+
 void put_status(nlohmann::json& e, const FitStatus& st) {
   e["n_points"] = st.n_points;
   e["chi2"] = num(st.chi2);
@@ -224,7 +239,8 @@ nlohmann::json janssen_side(const std::vector<SweepPointResult>& pts, const std:
     if (H.empty()) continue;
     const double gamma = mean_of(phi);
     nlohmann::json e = {{"orifice", D}, {"fill_heights", H}, {"gamma", num(gamma)}, {"W", num(W)},
-                        {"mu_w", num(mu_w)}, {"y_t0", num(mean_of(yt))}};
+                        {"mu_w", num(mu_w)}, {"y_t0", num(mean_of(yt))},
+                        {"y_t0_stderr", num(stderr_of_mean(yt))}};
     e["gamma_definition"] = side == "dem" ? "mean of the points' phi_bulk (rho g units)"
                                           : "the continuum's bulk_density (rho g units)";
     if (!std::isfinite(gamma)) {
@@ -341,13 +357,48 @@ SweepPointResult load_sweep_point(const std::filesystem::path& point_dir, double
   return p;
 }
 
-nlohmann::json sweep_fits(const std::vector<SweepPointResult>& points) {
-  nlohmann::json fits;
+namespace {
+
+// The Beverloo, Janssen and velocity-scaling fits of one set of points into `fits`.
+void add_fits(nlohmann::json& fits, const std::vector<SweepPointResult>& points) {
   for (const char* side : kSides) {
     if (!any_present(points, side)) continue;
     fits["beverloo"][side] = beverloo_side(points, side);
     fits["janssen"][side] = janssen_side(points, side);
     fits["velocity_scaling"][side] = scaling_side(points, side);
+  }
+}
+
+}  // namespace
+
+std::vector<std::pair<nlohmann::json, std::vector<std::size_t>>> sweep_groups(
+    const std::vector<SweepPointResult>& points) {
+  std::vector<std::pair<nlohmann::json, std::vector<std::size_t>>> groups;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    auto it = std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first == points[i].varied; });
+    if (it == groups.end()) groups.push_back({points[i].varied, {i}});
+    else it->second.push_back(i);
+  }
+  return groups;
+}
+
+nlohmann::json sweep_fits(const std::vector<SweepPointResult>& points) {
+  nlohmann::json fits;
+  const bool varied = std::any_of(points.begin(), points.end(), [](const auto& p) { return !p.varied.empty(); });
+  if (!varied) {
+    add_fits(fits, points);  // the layout of a sweep over D and H alone, as before [sweep.vary]
+  } else {
+    fits["groups"] = nlohmann::json::array();
+    for (const auto& [values, idx] : sweep_groups(points)) {
+      std::vector<SweepPointResult> members;
+      nlohmann::json g = {{"varied", values}, {"points", nlohmann::json::array()}};
+      for (std::size_t i : idx) {
+        members.push_back(points[i]);
+        g["points"].push_back(points[i].dir);
+      }
+      add_fits(g, members);
+      fits["groups"].push_back(std::move(g));
+    }
   }
   fits["definitions"] = {
       {"beverloo", "m_f = C' phi0 (D - k)^(3/2) per fill height; DEM weighted by mass_flow_rate_stderr, "
@@ -361,12 +412,17 @@ nlohmann::json sweep_fits(const std::vector<SweepPointResult>& points) {
                            "sqrt(g y_t0): mean and max relative spread, 0 = perfect collapse"},
       {"errors", "weighted fits (measurement errors given) keep the covariance as is; unweighted fits "
                  "scale it by chi2/dof"},
+      {"y_t0", "janssen: the mean of the orifice's points' y_t_axis; y_t0_stderr its standard error, "
+               "the sample standard deviation over the fill heights / sqrt(n)"},
+      {"groups", "a sweep with [sweep.vary]: one entry per combination of varied values ('varied'), "
+                 "with its points and the fits above over those points alone"},
       {"min_points", kMinFitPoints}};
   fits["provenance"] = provenance_json();
   // Most nulls carry their fit's "reason"; the others are means over points that have no value.
   explain_nulls(fits, {{"*_relative_spread", "every common abscissa of the curves has a zero mean value"},
-                       {"janssen.*.y_t0", "no point of this orifice has a y_t0 (see the points' summaries)"},
-                       {"janssen.*.gamma", "no point of this orifice has a phi_bulk (DEM) or bulk_density (continuum)"},
+                       {"*janssen.*.y_t0", "no point of this orifice has a y_t0 (see the points' summaries)"},
+                       {"*janssen.*.y_t0_stderr", "fewer than two points of this orifice have a y_t0"},
+                       {"*janssen.*.gamma", "no point of this orifice has a phi_bulk (DEM) or bulk_density (continuum)"},
                        {"*.correlation", "the fit's covariance gave no correlation"},
                        {"*.chi2", "the fit gave no residual sum"}});
   return fits;
@@ -407,12 +463,9 @@ nlohmann::json compare_param(const nlohmann::json& dem, const nlohmann::json& co
   return compare_quantity(d, de, c, ce);
 }
 
-}  // namespace
-
-nlohmann::json sweep_comparison(const nlohmann::json& fits, const std::string& continuum_side) {
-  nlohmann::json out;
-  out["agreement_criterion"] =
-      "|continuum - DEM| <= 2 sqrt(stderr_DEM^2 + stderr_continuum^2), the fits' standard errors";
+// The flat comparison of one set of fits (the whole sweep, or one group of a varied sweep).
+nlohmann::json comparison_of(const nlohmann::json& fits, const std::string& continuum_side) {
+  nlohmann::json out = nlohmann::json::object();
   auto side_list = [&](const char* kind, const std::string& side) -> nlohmann::json {
     if (!fits.contains(kind) || !fits[kind].contains(side)) return nlohmann::json::array();
     return fits[kind][side];
@@ -468,6 +521,39 @@ nlohmann::json sweep_comparison(const nlohmann::json& fits, const std::string& c
       out[key] = compare_param(member(member(e, part), "K"), member(member(c, part), "K"));
       out[key]["orifice"] = best_d;
     }
+  }
+  return out;
+}
+
+// y_t0 (the Janssen entries' mean over the fill heights) at the orifice of the group's K_base.
+nlohmann::json compared_y_t0(const nlohmann::json& fits, const nlohmann::json& cmp, const std::string& continuum_side) {
+  const double D = number(member(cmp, "K_base"), "orifice");
+  auto entry = [&](const std::string& side) {
+    return find_entry(member(member(fits, "janssen"), side.c_str()), "orifice", D);
+  };
+  const auto d = entry("dem"), c = entry(continuum_side);
+  nlohmann::json q = compare_quantity(number(d, "y_t0"), number(d, "y_t0_stderr"), number(c, "y_t0"),
+                                      number(c, "y_t0_stderr"));
+  if (std::isfinite(D)) q["orifice"] = D;  // none when no Janssen fit stands for the group
+  return q;
+}
+
+}  // namespace
+
+nlohmann::json sweep_comparison(const nlohmann::json& fits, const std::string& continuum_side) {
+  nlohmann::json out;
+  out["agreement_criterion"] =
+      "|continuum - DEM| <= 2 sqrt(stderr_DEM^2 + stderr_continuum^2), the fits' standard errors";
+  if (fits.contains("groups")) {
+    out["groups"] = nlohmann::json::array();
+    for (const auto& g : fits["groups"]) {
+      nlohmann::json c = comparison_of(g, continuum_side);
+      c["y_t0"] = compared_y_t0(g, c, continuum_side);
+      c["varied"] = g.at("varied");
+      out["groups"].push_back(std::move(c));
+    }
+  } else {
+    out.update(comparison_of(fits, continuum_side));
   }
   out["provenance"] = provenance_json();
   explain_nulls(out, sweep_comparison_null_reasons());

@@ -33,6 +33,9 @@ struct SweepPointResult {
   double orifice = 0, fill_height = 0;  // D, H [d]
   double width = 0, wall_friction = 0;  // W [d] and mu_w of the point's case
   std::string dir;                      // relative to the sweep directory
+  // The point's varied case values ({"contact.friction": 0.5}; SweepPoint::varied): the fits
+  // group points by them. Empty for a sweep over D and H alone.
+  nlohmann::json varied = nlohmann::json::object();
   SweepSide dem, continuum;
   SweepSide continuum_calibrated;  // `sweep --calibrated`: the continuum with the DEM-calibrated mu(I)
 };
@@ -43,9 +46,16 @@ SweepPointResult load_sweep_point(const std::filesystem::path& point_dir, double
                                   double fill_height, double width, double wall_friction,
                                   double critical_gradient);
 
+// The points grouped by their varied values: (varied, indices) in first-seen order; one group
+// holding every point when nothing is varied.
+std::vector<std::pair<nlohmann::json, std::vector<std::size_t>>> sweep_groups(
+    const std::vector<SweepPointResult>& points);
+
 // fits.json: {"beverloo": {dem: [...], continuum: [...], continuum_calibrated: [...]}, "janssen":
 // {...}, "velocity_scaling": {...}, "definitions": {...}, "provenance", "warnings"}; a side with no
 // present point is left out. Every null has a warning (a fit that could not be made says why).
+// When points have varied values, the fits are made per group instead: {"groups": [{"varied",
+// "points" (their dirs), "beverloo", "janssen", "velocity_scaling"}], "definitions", ...}.
 nlohmann::json sweep_fits(const std::vector<SweepPointResult>& points);
 
 // compare/summary.json of a sweep from its fits: C_prime and k at the fill height with the most
@@ -54,6 +64,8 @@ nlohmann::json sweep_fits(const std::vector<SweepPointResult>& points);
 // fill height / orifice under C_prime_by_fill_height, ..., K_transition_by_orifice. The
 // continuum side compared is `continuum_side` ("continuum" or "continuum_calibrated"); each
 // quantity's "continuum" member is that side. With "provenance" and a warning for each null.
+// For grouped fits: {"agreement_criterion", "groups": [{"varied", those entries of the group's
+// fits, "y_t0": the Janssen mean y_t0 at K_base's orifice, compared}], "provenance", "warnings"}.
 nlohmann::json sweep_comparison(const nlohmann::json& fits, const std::string& continuum_side = "continuum");
 
 // The null reasons of a sweep comparison (for explain_nulls after adding to it).

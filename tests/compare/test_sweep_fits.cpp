@@ -189,5 +189,85 @@ TEST(SweepFits, CalibratedContinuumIsAThirdSide) {
   EXPECT_FALSE(sweep_fits(synthetic_points())["beverloo"].contains("continuum_calibrated"));
 }
 
+// A sweep with [sweep.vary]: one Beverloo and one Janssen fit per combination of varied values.
+// Group A is synthetic_points(); group B has noise-free DEM flow rates with C' = 1.2, base stresses
+// with K = 0.4, and y_t0 = 20 + H / 100 at D = 14, so its fits are known by hand: C' = 1.2,
+// k = kK, K_base = 0.4, y_t0 = mean(20.5, 21, ..., 23.5) = 22 with standard error
+// sqrt(sum (y - 22)^2 / 6 / 7) = sqrt(7 / 42) = sqrt(1 / 6).
+constexpr double kCB = 1.2, kKBaseB = 0.4;
+
+std::vector<SweepPointResult> grouped_points() {
+  std::vector<SweepPointResult> pts;
+  for (auto p : synthetic_points()) {
+    p.varied = {{"contact.friction", 0.5}};
+    p.dir = "points/A_" + std::to_string(pts.size());
+    pts.push_back(p);
+  }
+  for (auto p : synthetic_points()) {
+    p.varied = {{"contact.friction", 0.8}};
+    p.dir = "points/B_" + std::to_string(pts.size());
+    p.dem.summary["mass_flow_rate"] = beverloo_rate(p.orifice, kCB, kK, kPhi0);
+    p.dem.summary["sigma_yy_base_mean"] = janssen_stress(p.fill_height, kKBaseB, kPhiBulk, kW, kMuW);
+    if (p.orifice == 14) p.dem.summary["y_t_axis"] = 20 + p.fill_height / 100;
+    pts.push_back(p);
+  }
+  return pts;
+}
+
+TEST(SweepFits, VariedPointsAreFittedPerGroup) {
+  const auto pts = grouped_points();
+  const auto fits = sweep_fits(pts);
+  EXPECT_FALSE(fits.contains("beverloo"));  // no fit over points of different cases
+  ASSERT_EQ(fits["groups"].size(), 2u);
+  const auto& a = fits["groups"][0];
+  const auto& b = fits["groups"][1];
+  EXPECT_EQ(a["varied"], (nlohmann::json{{"contact.friction", 0.5}}));
+  EXPECT_EQ(b["varied"], (nlohmann::json{{"contact.friction", 0.8}}));
+  EXPECT_EQ(b["points"].size(), 12u);
+  EXPECT_EQ(b["points"][0], "points/B_12");
+  // Group A's fits are those of its points alone: the other group's points change nothing.
+  const auto alone = sweep_fits(synthetic_points());
+  for (const char* kind : {"beverloo", "janssen", "velocity_scaling"}) EXPECT_EQ(a[kind], alone[kind]) << kind;
+  // Group B by hand.
+  const auto& bev = entry(b["beverloo"]["dem"], "fill_height", 250);
+  EXPECT_NEAR(value(bev["C_prime"]), kCB, 1e-6);
+  EXPECT_NEAR(value(bev["k"]), kK, 1e-5);
+  const auto& jan = entry(b["janssen"]["dem"], "orifice", 14);
+  EXPECT_NEAR(value(jan["base"]["K"]), kKBaseB, 1e-6);
+  EXPECT_NEAR(jan["y_t0"].get<double>(), 22, 1e-12);
+  EXPECT_NEAR(jan["y_t0_stderr"].get<double>(), std::sqrt(1.0 / 6), 1e-12);
+  // The comparison: one entry per group with the representative fits and y_t0 at K_base's orifice.
+  const auto cmp = sweep_comparison(fits);
+  EXPECT_FALSE(cmp.contains("C_prime"));
+  ASSERT_EQ(cmp["groups"].size(), 2u);
+  const auto& cb = cmp["groups"][1];
+  EXPECT_EQ(cb["varied"], b["varied"]);
+  EXPECT_NEAR(value(cb["C_prime"]["dem"]), kCB, 1e-6);
+  EXPECT_DOUBLE_EQ(cb["C_prime"]["fill_height"].get<double>(), 250);
+  EXPECT_NEAR(value(cb["K_base"]["dem"]), kKBaseB, 1e-6);
+  EXPECT_NEAR(value(cb["y_t0"]["dem"]), 22, 1e-12);
+  EXPECT_NEAR(err(cb["y_t0"]["dem"]), std::sqrt(1.0 / 6), 1e-12);
+  EXPECT_DOUBLE_EQ(cb["y_t0"]["orifice"].get<double>(), 14);
+  // Group A's comparison is the ungrouped one of its points.
+  auto ca = cmp["groups"][0];
+  auto flat = sweep_comparison(alone);
+  for (const char* q : {"C_prime", "k", "K_base", "K_transition", "C_prime_by_fill_height"}) EXPECT_EQ(ca[q], flat[q]) << q;
+  // y_t0 is the same at every H in group A: no spread, a zero standard error.
+  EXPECT_NEAR(err(ca["y_t0"]["dem"]), 0, 1e-12);
+}
+
+TEST(SweepFits, UnvariedFitsKeepTheirLayout) {
+  const auto fits = sweep_fits(synthetic_points());
+  EXPECT_FALSE(fits.contains("groups"));
+  EXPECT_TRUE(fits["beverloo"].contains("dem"));
+  const auto cmp = sweep_comparison(fits);
+  EXPECT_FALSE(cmp.contains("groups"));
+  EXPECT_FALSE(cmp.contains("y_t0"));
+  // One fill height per orifice 9-13: no spread to estimate y_t0's error from, and a warning says so.
+  const auto& j = entry(fits["janssen"]["dem"], "orifice", 9);
+  EXPECT_TRUE(j["y_t0_stderr"].is_null());
+  EXPECT_NE(fits["warnings"].dump().find("fewer than two points of this orifice have a y_t0"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace silo
