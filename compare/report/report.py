@@ -31,6 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import calibration_figure as calibration_figure_module  # noqa: E402
 import figures as single_figures  # noqa: E402
+import group_figures  # noqa: E402
 import sweep_figures  # noqa: E402
 from plotkit import Figure  # noqa: E402
 from siloflow_io import (ALL_SIDES, CALIBRATED, COMPARED, SIDE_LABEL, SIDES, NotAResultDir, Result,  # noqa: E402
@@ -409,9 +410,11 @@ SIDE_COLUMN = {"dem": "DEM", "continuum": "cont.", CALIBRATED: "cal."}
 
 def points_table(sw: Sweep) -> str:
     sides = sw.sides  # the calibrated continuum's columns only in a sweep that has it
+    keys = sw.varied_keys
     rows = []
-    for p in sorted(sw.points, key=lambda p: (p.orifice, p.fill_height)):
-        cells = [fmt_num(p.orifice), fmt_num(p.fill_height)]
+    for p in sorted(sw.points, key=lambda p: ([str(p.varied.get(k)) for k in keys], p.orifice, p.fill_height)):
+        cells = [esc(group_figures.value_text(p.varied.get(k, "n/a"))) for k in keys]
+        cells += [fmt_num(p.orifice), fmt_num(p.fill_height)]
         try:
             rel = p.dir.relative_to(sw.dir)
         except ValueError:
@@ -425,9 +428,9 @@ def points_table(sw: Sweep) -> str:
                 s = p.result.side(side)
                 cells.append(fmt_pm(*s.number(q)) if s.present else "<td class='no'>missing</td>")
         rows.append(cells)
-    heads = ["D", "H", "dir"] + [f"{q} {SIDE_COLUMN[s]}" for q in ("m_f", "y_t0", "sigma_b mean", "sigma_t0")
-                                 for s in sides]
-    return table(heads, rows, left=3)
+    heads = keys + ["D", "H", "dir"] + [f"{q} {SIDE_COLUMN[s]}" for q in ("m_f", "y_t0", "sigma_b mean", "sigma_t0")
+                                        for s in sides]
+    return table(heads, rows, left=3 + len(keys))
 
 
 def fit_sides(fits: dict) -> list[str]:
@@ -573,6 +576,62 @@ def result_calibration_section(res: Result, figdir: Path, notes: list[str], h: s
             + calibration_facts(c, lit, name) + calibration_figure(res.dir / "calibration", c, figdir, notes))
 
 
+# ---- a sweep with [sweep.vary]: everything per group -------------------------------------------
+
+def _groups(obj: dict | None) -> list[dict]:
+    """The "groups" of fits.json or compare/summary.json (the entries naming their varied values)."""
+    return group_figures.compared_groups(obj)
+
+
+def group_tables(sw: Sweep, notes: list[str], path: Path) -> list[str]:
+    """For each group: its compared C', k, K_base, K_t and y_t0 and its fits, as the unvaried
+    sweep's tables; the numbers are compare/summary.json's and fits.json's groups, as written."""
+    keys = sw.varied_keys
+    cmp = {json.dumps(g["varied"], sort_keys=True): g for g in _groups(sw.compare)}
+    fits = _groups(sw.fits)
+    if not fits:
+        notes.append(f"{path / 'compare' / 'fits.json'} has no \"groups\" (a sweep with [sweep.vary] fits per group)")
+    out = ["<h2>Fits per group</h2>",
+           f"<p>One Beverloo fit over D and one Janssen fit over H for each combination of "
+           f"{', '.join(f'<code>{esc(k)}</code>' for k in keys)}; y_t0: the mean over the fill heights "
+           "of the Janssen orifice, its standard error their spread.</p>"]
+    for g in fits:
+        label = group_figures.varied_label(g["varied"], keys)
+        c = cmp.get(json.dumps(g["varied"], sort_keys=True))
+        out += [f"<h3>{esc(label)}</h3>",
+                compare_table(c, None, notes, f"{path} group {label}") if c is not None
+                else "<p class='no'>no compared numbers for this group in compare/summary.json</p>",
+                fits_tables(g, path)]
+    return out
+
+
+def group_sweep(sw: Sweep, group: dict) -> Sweep:
+    """The points of one group of fits.json with that group's fits, for the paper's figures."""
+    dirs = {sw.dir / str(d) for d in group.get("points", [])}
+    return Sweep(sw.dir, [p for p in sw.points if p.dir in dirs], group, None, sw.spec, [], sw.calibration)
+
+
+def sweep_figure_html(sw: Sweep, path: Path, notes: list[str]) -> list[str]:
+    """The sweep's figures: for a varied sweep the group figures, then the paper's figures of its
+    first group (a figure over points of different cases would mix them)."""
+    body: list[str] = []
+    figsweep = sw
+    if sw.varied_keys:
+        figs, skipped = group_figures.make_group_figures(sw.compare, sw.spec, path / "figures")
+        body += [embed(f) for f in figs] + [f"<p class='no'>{esc(s)}</p>" for s in skipped]
+        notes.extend(skipped)
+        fits = _groups(sw.fits)
+        if fits:
+            figsweep = group_sweep(sw, fits[0])
+            body.append(f"<p>The paper's figures below are those of the first group, "
+                        f"<b>{esc(group_figures.varied_label(fits[0]['varied'], sw.varied_keys))}</b>.</p>")
+    figs, skipped = sweep_figures.make_sweep_figures(figsweep, path / "figures")
+    notes.extend(skipped)
+    for f in figs:
+        notes.extend(f.notes)
+    return body + [embed(f) for f in figs] + [f"<p class='no'>{esc(s)}</p>" for s in skipped]
+
+
 def representative(sw: Sweep):
     pts = [p for p in sw.points if p.result is not None]
     if not pts:
@@ -597,16 +656,15 @@ def sweep_report(path: Path) -> Path:
         if sw.calibrated and p.result is not None and CALIBRATED not in p.result.sides:
             notes.append(f"point D = {fmt_num(p.orifice)}, H = {fmt_num(p.fill_height)}: "
                          f"{SIDE_LABEL[CALIBRATED]} results missing (no {CALIBRATED}/)")
-    figs, skipped = sweep_figures.make_sweep_figures(sw, path / "figures")
-    notes.extend(skipped)
-    for f in figs:
-        notes.extend(f.notes)
+    figure_html = sweep_figure_html(sw, path, notes)
     cal = calibrated_table(sw.compare)
     if sw.calibrated and cal is None:
         notes.append(f"{path / 'compare' / 'summary.json'} has no \"calibrated\" comparison")
-    if sw.dem_run:
+    if sw.dem_run and not sw.varied_keys:
         body = ["<h2>Status</h2>", None,
                 "<h2>Compared numbers (sweep)</h2>", compare_table(sw.compare, None, notes, str(path))]
+    elif sw.dem_run:  # the compared numbers are in the tables per group
+        body = ["<h2>Status</h2>", None]
     else:
         body = ["<h2>Status</h2>", None]
         # Without the DEM, what is "missing" on its side is the design, not a fault.
@@ -615,9 +673,8 @@ def sweep_report(path: Path) -> Path:
     if cal is not None:
         body += ["<h2>Compared numbers (sweep): DEM against the continuum with the DEM-calibrated mu(I)</h2>", cal]
     body += calibration_section(sw, notes)
-    body += ["<h2>Fits</h2>", fits_tables(sw.fits, path),
-            "<h2>Points</h2>", points_table(sw),
-            "<h2>Sweep figures</h2>"] + [embed(f) for f in figs] + [f"<p class='no'>{esc(s)}</p>" for s in skipped]
+    body += (group_tables(sw, notes, path) if sw.varied_keys else ["<h2>Fits</h2>", fits_tables(sw.fits, path)])
+    body += ["<h2>Points</h2>", points_table(sw), "<h2>Sweep figures</h2>"] + figure_html
     rep = representative(sw)
     if rep is not None:
         pnotes: list[str] = []

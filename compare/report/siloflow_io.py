@@ -359,6 +359,7 @@ class SweepPoint:
     dir: Path
     result: Result | None
     note: str | None = None
+    varied: dict = field(default_factory=dict)  # sweep.json's "varied": {case key: value}; {} unvaried
 
 
 @dataclass
@@ -388,6 +389,13 @@ class Sweep:
     def calibrated(self) -> bool:
         return CALIBRATED in self.sides
 
+    @property
+    def varied_keys(self) -> list[str]:
+        """The keys of [sweep.vary] in the sweep file's order (sweep.json "vary"); [] unvaried."""
+        vary = self.spec.get("vary") if isinstance(self.spec, dict) else None
+        return [a["key"] for a in vary if isinstance(a, dict) and isinstance(a.get("key"), str)] \
+            if isinstance(vary, list) else []
+
 
 def is_sweep_dir(path: Path) -> bool:
     return (Path(path) / "sweep.json").is_file()
@@ -416,7 +424,9 @@ def load_sweep(dirpath: Path, with_fields: bool = True) -> Sweep:
         except NotAResultDir as e:
             note = str(e)
             notes.append(f"point D = {entry.get('orifice')}, H = {entry.get('fill_height')}: {e}")
-        points.append(SweepPoint(num(entry.get("orifice")), num(entry.get("fill_height")), pdir, res, note))
+        varied = entry.get("varied")
+        points.append(SweepPoint(num(entry.get("orifice")), num(entry.get("fill_height")), pdir, res, note,
+                                 varied if isinstance(varied, dict) else {}))
     if not points:
         notes.append(f"{dirpath / 'sweep.json'} lists no points")
     fits = read_json(dirpath / "compare" / "fits.json", notes)

@@ -309,28 +309,12 @@ CAL_COMPARED = {"C_prime": (1.47, 0.03, True), "k": (0.6, 0.2, True), "K_base": 
                 "K_transition": (0.63, 0.02, True)}
 
 
-def make_sweep_dir(sd: Path, W=40.0, points=None, calibrated=False, dem=True):
-    """Default points: a Janssen arm D = 14, H = 50, 100, 150 and a Beverloo arm H = 100,
-    D = 10, 12, 14 (sharing D = 14, H = 100); `points` = [(D, H), ...] replaces them.
-    calibrated: as `siloflow sweep --calibrated` writes it: every point has continuum_calibrated/,
-    fits.json and summary.json their continuum_calibrated entries and "calibrated" comparison,
-    and SWEEPDIR/calibration/ the calibration. dem=False: a continuum-only sweep (sweep.dem = false):
-    no DEM side and no point comparison, sweep.json's "dem": false, fits of the continuum alone."""
-    sd.mkdir(parents=True, exist_ok=True)
-    pts = sorted(set(points) if points else {(14.0, 50.0), (14.0, 100.0), (14.0, 150.0), (10.0, 100.0),
-                                              (12.0, 100.0)})
-    sides = (("dem", "continuum") if dem else ("continuum",)) + ((CAL,) if calibrated else ())
-    listing = []
-    for D, H in pts:
-        rel = f"points/D{D:g}_H{H:g}"
-        make_result_dir(sd / rel, W, D, H, sides=sides, compare=dem)
-        listing.append({"orifice": D, "fill_height": H, "dir": rel})
-    (sd / "sweep.json").write_text(json.dumps({"base_case": "synthetic.toml", "points": listing, "dem": dem},
-                                              indent=2))
+def pm(v, e):
+    return {"value": v, "stderr": e}
 
-    def pm(v, e):
-        return {"value": v, "stderr": e}
 
+def fits_json(pts, sides, W):
+    """fits.json's beverloo, janssen and velocity_scaling entries over the points (D, H)."""
     H_MAX = max(H for _, H in pts)
     fits = {
         "beverloo": {
@@ -356,6 +340,29 @@ def make_sweep_dir(sd: Path, W=40.0, points=None, calibrated=False, dem=True):
             for side in sides
         },
     }
+    return fits
+
+
+def make_sweep_dir(sd: Path, W=40.0, points=None, calibrated=False, dem=True):
+    """Default points: a Janssen arm D = 14, H = 50, 100, 150 and a Beverloo arm H = 100,
+    D = 10, 12, 14 (sharing D = 14, H = 100); `points` = [(D, H), ...] replaces them.
+    calibrated: as `siloflow sweep --calibrated` writes it: every point has continuum_calibrated/,
+    fits.json and summary.json their continuum_calibrated entries and "calibrated" comparison,
+    and SWEEPDIR/calibration/ the calibration. dem=False: a continuum-only sweep (sweep.dem = false):
+    no DEM side and no point comparison, sweep.json's "dem": false, fits of the continuum alone."""
+    sd.mkdir(parents=True, exist_ok=True)
+    pts = sorted(set(points) if points else {(14.0, 50.0), (14.0, 100.0), (14.0, 150.0), (10.0, 100.0),
+                                              (12.0, 100.0)})
+    sides = (("dem", "continuum") if dem else ("continuum",)) + ((CAL,) if calibrated else ())
+    listing = []
+    for D, H in pts:
+        rel = f"points/D{D:g}_H{H:g}"
+        make_result_dir(sd / rel, W, D, H, sides=sides, compare=dem)
+        listing.append({"orifice": D, "fill_height": H, "dir": rel})
+    (sd / "sweep.json").write_text(json.dumps({"base_case": "synthetic.toml", "points": listing, "dem": dem},
+                                              indent=2))
+
+    fits = fits_json(pts, sides, W)
     (sd / "compare").mkdir(exist_ok=True)
     (sd / "compare" / "fits.json").write_text(json.dumps(fits, indent=2))
     cmp = {"C_prime": {"dem": pm(1.46, 0.03), "continuum": pm(1.53, 0.03), "ratio": 1.048, "agree": False},
@@ -377,6 +384,47 @@ def make_sweep_dir(sd: Path, W=40.0, points=None, calibrated=False, dem=True):
     return pts
 
 
+VARIED_KEYS = ("contact.tangential_damping_ratio", "contact.wall_tangential_damping_ratio")
+VARIED_COMBOS = [(a, b) for a in (0.3, 1.0, 3.0) for b in (1.0, 10.0)]
+
+
+def varied_c_prime(g: int) -> float:
+    """The DEM C' of group g in make_varied_sweep_dir's compare/summary.json."""
+    return 1.40 + 0.05 * g
+
+
+def make_varied_sweep_dir(sd: Path, W=40.0):
+    """A sweep with [sweep.vary] as siloflow writes it: the product of VARIED_KEYS' values
+    VARIED_COMBOS, each group the points of make_sweep_dir (named with the varied values), its fits
+    and its compared C', k, K_base, K_t and y_t0 in fits.json's and compare/summary.json's
+    "groups"; group g's DEM C' is varied_c_prime(g)."""
+    sd.mkdir(parents=True, exist_ok=True)
+    pts = [(14.0, 50.0), (14.0, 100.0), (14.0, 150.0), (10.0, 100.0), (12.0, 100.0)]
+    listing, fit_groups, cmp_groups = [], [], []
+    for g, (a, b) in enumerate(VARIED_COMBOS):
+        varied = {VARIED_KEYS[0]: a, VARIED_KEYS[1]: b}
+        rels = []
+        for D, H in pts:
+            rel = f"points/H{H:g}_D{D:g}_tangential_damping_ratio_{a:g}_wall_tangential_damping_ratio_{b:g}"
+            make_result_dir(sd / rel, W, D, H)
+            listing.append({"orifice": D, "fill_height": H, "dir": rel, "varied": varied, "done": True})
+            rels.append(rel)
+        fit_groups.append({"varied": varied, "points": rels, **fits_json(pts, ("dem", "continuum"), W)})
+        cmp_groups.append({"varied": varied,
+                           "C_prime": {"dem": pm(varied_c_prime(g), 0.02), "continuum": pm(1.5, 0.03), "ratio": 1.0},
+                           "k": {"dem": pm(0.5 + 0.1 * g, 0.1), "continuum": pm(0.6, 0.1)},
+                           "K_base": {"dem": pm(0.3 + 0.02 * g, 0.01), "continuum": pm(0.6, 0.01)},
+                           "K_transition": {"dem": pm(0.8 - 0.02 * g, 0.02), "continuum": pm(0.66, 0.02)},
+                           "y_t0": {"dem": pm(22.0 + g, 0.5), "continuum": pm(25.0, None), "orifice": 14.0}})
+    spec = {"base_case": "synthetic.toml", "points": listing, "dem": True, "combine": "product",
+            "vary": [{"key": k, "values": sorted({c[i] for c in VARIED_COMBOS})} for i, k in enumerate(VARIED_KEYS)]}
+    (sd / "sweep.json").write_text(json.dumps(spec, indent=2))
+    (sd / "compare").mkdir(exist_ok=True)
+    (sd / "compare" / "fits.json").write_text(json.dumps({"groups": fit_groups}, indent=2))
+    (sd / "compare" / "summary.json").write_text(json.dumps({"groups": cmp_groups}, indent=2))
+    return pts
+
+
 if __name__ == "__main__":  # build a synthetic result and sweep for looking at the figures
     import sys
 
@@ -385,4 +433,5 @@ if __name__ == "__main__":  # build a synthetic result and sweep for looking at 
     make_result_dir(root / "dem_only", H=60.0, sides=("dem",), compare=False)
     make_sweep_dir(root / "sweep")
     make_sweep_dir(root / "sweep_calibrated", calibrated=True)
+    make_varied_sweep_dir(root / "sweep_varied")
     print(root)

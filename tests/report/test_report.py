@@ -90,11 +90,15 @@ def setUpModule():
     syn.make_sweep_dir(TMP / "sweep_calibrated", calibrated=True)
     syn.make_sweep_dir(TMP / "sweep_continuum_only", dem=False)
     syn.make_sweep_dir(TMP / "janssen_only", points=[(14.0, 50.0), (14.0, 100.0), (14.0, 150.0)])
+    syn.make_varied_sweep_dir(TMP / "sweep_varied")
+    (TMP / "sweep_varied" / "figures").mkdir()
+    (TMP / "sweep_varied" / "figures" / "groups_grains.polydispersity.png").write_bytes(b"stale")  # no longer varied
     (TMP / "empty").mkdir()
     jobs = {
         "report_sweep": ("report.py", TMP / "sweep"),
         "report_sweep_calibrated": ("report.py", TMP / "sweep_calibrated"),
         "report_sweep_continuum_only": ("report.py", TMP / "sweep_continuum_only"),
+        "report_sweep_varied": ("report.py", TMP / "sweep_varied"),
         "figures_full": ("figures.py", TMP / "full", "--out", TMP / "figs_out"),
         "sweep_figures": ("sweep_figures.py", TMP / "janssen_only", "--out", TMP / "sweep_figs_out"),
         "report_full": ("report.py", TMP / "full"),
@@ -285,6 +289,32 @@ class Checks(unittest.TestCase):
         self.assertIn("Beverloo", html)
         for D, H in ((10, 100), (12, 100), (14, 50), (14, 100), (14, 150)):
             self.assertIn(f"points/D{D}_H{H}", html, f"points table row D = {D}, H = {H}")
+        self.assert_no_temporaries(d)
+
+    def test_varied_sweep_reports_every_group(self):
+        # [sweep.vary]: a table per group with its compared numbers and fits as siloflow wrote them,
+        # one figure per varied key, the paper's figures of the first group, the varied values in
+        # the points table; a group figure of a key no longer varied is removed.
+        self.ok("report_sweep_varied")
+        d = TMP / "sweep_varied"
+        html = self.html(d)
+        self.assert_self_contained(html)
+        self.assertIn("Fits per group", html)
+        for a, b in syn.VARIED_COMBOS:
+            self.assertIn(f"<h3>contact.tangential_damping_ratio = {a:g}, contact.wall_tangential_damping_ratio = {b:g}</h3>",
+                          html)
+        for g in range(len(syn.VARIED_COMBOS)):  # each group's own C' in its table
+            self.assertIn(pm_text(syn.varied_c_prime(g), 0.02), html, f"group {g} C'")
+        self.assertIn(pm_text(27.0, 0.5), html, "the last group's y_t0")
+        groups = [d / "figures" / f"groups_{k}.png" for k in syn.VARIED_KEYS]
+        for f in groups:
+            self.assert_png(f)
+        self.assert_embeds(html, groups)
+        self.assertFalse((d / "figures" / "groups_grains.polydispersity.png").exists(), "stale group figure")
+        self.assert_png(d / "figures" / "fig6_janssen.png")
+        self.assertIn("figures below are those of the first group", html)
+        self.assertIn("points/H100_D12_tangential_damping_ratio_3_wall_tangential_damping_ratio_10", html)
+        self.assertRegex(html, r"<th[^>]*>contact.wall_tangential_damping_ratio</th>", "points table varied column")
         self.assert_no_temporaries(d)
 
     def test_continuum_only_sweep_reports_no_missing_dem(self):
