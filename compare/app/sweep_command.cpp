@@ -81,11 +81,19 @@ nlohmann::json listing(const silo::SweepSpec& spec, const fs::path& sweep_dir, b
   j["calibrated"] = calibrated;  // POINT/continuum_calibrated/ and calibration/ (sweep --calibrated)
   j["orifice"] = spec.orifice;
   j["fill_height"] = spec.fill_height;
+  if (!spec.vary.empty()) {  // an unvaried sweep's listing stays as it was
+    j["vary"] = nlohmann::json::array();
+    for (const auto& a : spec.vary) j["vary"].push_back({{"key", a.key}, {"values", a.values}});
+    j["combine"] = spec.combine;
+  }
   j["fits"] = "compare/fits.json";
   j["points"] = nlohmann::json::array();
-  for (const auto& p : spec.points)
-    j["points"].push_back({{"orifice", p.orifice}, {"fill_height", p.fill_height}, {"dir", p.dir},
-                           {"done", point_done(sweep_dir / p.dir, spec)}});
+  for (const auto& p : spec.points) {
+    nlohmann::json e = {{"orifice", p.orifice}, {"fill_height", p.fill_height}, {"dir", p.dir},
+                        {"done", point_done(sweep_dir / p.dir, spec)}};
+    if (!spec.vary.empty()) e["varied"] = p.varied;
+    j["points"].push_back(std::move(e));
+  }
   return j;
 }
 
@@ -106,9 +114,16 @@ class Log {
   std::mutex mutex_;
 };
 
+// ", contact.friction = 0.5, ..." of a point's varied values; empty when nothing is varied.
+std::string varied_text(const nlohmann::json& varied) {
+  std::string out;
+  for (const auto& [key, v] : varied.items()) out += ", " + key + " = " + silo::sweep_value_text(v);
+  return out;
+}
+
 std::string label(const silo::SweepPoint& p) {
   std::ostringstream s;
-  s << "point H = " << p.fill_height << ", D = " << p.orifice;
+  s << "point H = " << p.fill_height << ", D = " << p.orifice << varied_text(p.varied);
   return s.str();
 }
 
@@ -288,6 +303,22 @@ bool all_ranks_ok(const std::exception_ptr& failure, const Session& s) {
   return true;
 }
 
+// The fitted C', k and K of one set of fits (a sweep's, or one group's) on stdout.
+void print_fits(const nlohmann::json& fits) {
+  for (const char* side : {"dem", "continuum", "continuum_calibrated"}) {
+    if (!fits.contains("beverloo") || !fits["beverloo"].contains(side)) continue;
+    for (const auto& e : fits["beverloo"][side])
+      std::cout << "  " << side << " Beverloo H = " << e["fill_height"] << ": C' "
+                << e["C_prime"]["value"] << " +- " << e["C_prime"]["stderr"] << ", k " << e["k"]["value"]
+                << " +- " << e["k"]["stderr"] << (e.contains("reason") ? " (" + e["reason"].get<std::string>() + ")" : "")
+                << "\n";
+    for (const auto& e : fits["janssen"][side])
+      std::cout << "  " << side << " Janssen D = " << e["orifice"] << ": K_base " << e["base"]["K"]["value"]
+                << " +- " << e["base"]["K"]["stderr"] << ", K_transition " << e["transition"]["K"]["value"]
+                << " +- " << e["transition"]["K"]["stderr"] << "\n";
+  }
+}
+
 }  // namespace
 
 std::vector<fs::path> sweep_point_dirs(const fs::path& sweep_dir) {
@@ -327,11 +358,14 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
       const bool d = point_done(sweep_dir / p.dir, spec);
       done += d ? 1 : 0;
       std::cout << (sweep_dir / p.dir).string() << "  H = " << p.fill_height << ", D = " << p.orifice
-                << ", " << (spec.dem ? std::to_string(p.c.dem.runs) + " run(s)" : std::string("continuum only")) << (s.size > 1 ? ", rank " + std::to_string(k % static_cast<std::size_t>(s.size)) : "")
+                << varied_text(p.varied) << ", " << (spec.dem ? std::to_string(p.c.dem.runs) + " run(s)" : std::string("continuum only")) << (s.size > 1 ? ", rank " + std::to_string(k % static_cast<std::size_t>(s.size)) : "")
                 << (d ? "  done" : "  to run") << "\n";
     }
     std::cout << "sweep '" << spec.file.string() << "' is valid: " << spec.points.size() << " point(s), "
-              << done << " done; DEM " << (spec.dem ? "on" : "off") << "; continuum " << (spec.continuum ? "on" : "off")
+              << done << " done; ";
+    if (!spec.vary.empty())
+      std::cout << spec.vary.size() << " varied key(s) (" << spec.combine << "); ";
+    std::cout << "DEM " << (spec.dem ? "on" : "off") << "; continuum " << (spec.continuum ? "on" : "off")
               << "; calibrated continuum "
               << (calibrated ? "on" : "off") << "\n";
     return 0;
@@ -371,6 +405,8 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
       compare_point(dir, p.c);
     results.push_back(silo::load_sweep_point(dir, p.orifice, p.fill_height, p.c.silo.width,
                                              p.c.contact.wall_friction, p.c.coarse_graining.critical_gradient));
+    results.back().dir = p.dir;
+    results.back().varied = p.varied;
   }
   const auto fits = silo::sweep_fits(results);
   auto comparison = silo::sweep_comparison(fits);
@@ -390,18 +426,13 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
   std::cout << "sweep: " << spec.points.size() << " point(s) done; wrote "
             << (sweep_dir / "compare" / "fits.json").string() << ", summary.json, "
             << (sweep_dir / "sweep.json").string() << "\n";
-  for (const char* side : {"dem", "continuum", "continuum_calibrated"}) {
-    if (!fits.contains("beverloo") || !fits["beverloo"].contains(side)) continue;
-    for (const auto& e : fits["beverloo"][side])
-      std::cout << "  " << side << " Beverloo H = " << e["fill_height"] << ": C' "
-                << e["C_prime"]["value"] << " +- " << e["C_prime"]["stderr"] << ", k " << e["k"]["value"]
-                << " +- " << e["k"]["stderr"] << (e.contains("reason") ? " (" + e["reason"].get<std::string>() + ")" : "")
-                << "\n";
-    for (const auto& e : fits["janssen"][side])
-      std::cout << "  " << side << " Janssen D = " << e["orifice"] << ": K_base " << e["base"]["K"]["value"]
-                << " +- " << e["base"]["K"]["stderr"] << ", K_transition " << e["transition"]["K"]["value"]
-                << " +- " << e["transition"]["K"]["stderr"] << "\n";
-  }
+  if (fits.contains("groups"))
+    for (const auto& g : fits["groups"]) {
+      std::cout << "group " << varied_text(g["varied"]).substr(2) << ":\n";
+      print_fits(g);
+    }
+  else
+    print_fits(fits);
   if (!a.report) return 0;
   const int report = run_report(sweep_dir);
   if (report == 0) std::cout << "report: " << (sweep_dir / "report.html").string() << "\n";

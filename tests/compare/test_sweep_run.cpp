@@ -33,16 +33,22 @@ using silo::testing::Invocation;
 using silo::testing::read;
 using silo::testing::siloflow;
 
+// An empty temporary folder NAME holding base.toml, the tiny sweeps' base case.
+fs::path fresh_dir_with_tiny_base(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "base.toml") << "[silo]\nwidth = 16.0\norifice = 6.0\nfill_height = 10.0\n"
+                                      "[dem]\nsettle_time = 5.0\ntransient_time = 2.0\n"
+                                      "average_time = 4.0\nsample_interval = 0.25\nblock_time = 1.0\n"
+                                      "[continuum]\ncell_size = 0.5\nt_max = 4.0\n";
+  return dir;
+}
+
 class SweepRun : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / "siloflow_sweep_run_test";
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    std::ofstream(dir_ / "base.toml") << "[silo]\nwidth = 16.0\norifice = 6.0\nfill_height = 10.0\n"
-                                         "[dem]\nsettle_time = 5.0\ntransient_time = 2.0\n"
-                                         "average_time = 4.0\nsample_interval = 0.25\nblock_time = 1.0\n"
-                                         "[continuum]\ncell_size = 0.5\nt_max = 4.0\n";
+    dir_ = fresh_dir_with_tiny_base("siloflow_sweep_run_test");
     std::ofstream(dir_ / "tiny.toml") << "[sweep]\nbase = \"base.toml\"\norifice = [5, 6, 7]\n"
                                          "fill_height = [10]\n";
     first_ = siloflow("sweep '" + (dir_ / "tiny.toml").string() + "' --out '" + (dir_ / "out").string() +
@@ -328,6 +334,91 @@ TEST_F(SweepRun, EveryOutputHasProvenanceAndEveryNullAWarning) {
     EXPECT_GT(H5Aexists(file, a), 0) << a;
   H5Fclose(file);
   EXPECT_NE(read(out / "report.html").find("Provenance"), std::string::npos);
+}
+
+// A tiny sweep with [sweep.vary] (the grains' tangential damping at two values, D = 5, 6, 7): its
+// points are named by the varied value, sweep.json records it, the fits and the comparison come
+// per group, the report has the group table and figures; a second run runs nothing, and a point
+// removed from disk is rerun alone and gives the same fits.
+class VariedSweepRun : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fresh_dir_with_tiny_base("siloflow_varied_sweep_run_test");
+    std::ofstream(dir_ / "varied.toml") << "[sweep]\nbase = \"base.toml\"\norifice = [5, 6, 7]\n"
+                                           "[sweep.vary]\n\"contact.tangential_damping_ratio\" = [0.5, 2]\n";
+    first_ = siloflow("sweep '" + (dir_ / "varied.toml").string() + "' --out '" + (dir_ / "out").string() +
+                          "' -j 2",
+                      dir_ / "first.log");
+  }
+  static nlohmann::json json(const fs::path& rel) { return nlohmann::json::parse(read(dir_ / "out" / rel)); }
+  static fs::path dir_;
+  static Invocation first_;
+};
+fs::path VariedSweepRun::dir_;
+Invocation VariedSweepRun::first_;
+
+TEST_F(VariedSweepRun, PointsGroupsAndReport) {
+  ASSERT_EQ(first_.status, 0) << first_.output;
+  const auto sweep = json("sweep.json");
+  ASSERT_EQ(sweep["points"].size(), 6u);
+  EXPECT_EQ(sweep["combine"], "product");
+  EXPECT_EQ(sweep["vary"][0]["key"], "contact.tangential_damping_ratio");
+  EXPECT_EQ(sweep["points"][0]["dir"], "points/H10_D5_tangential_damping_ratio_0.5");
+  EXPECT_EQ(sweep["points"][5]["dir"], "points/H10_D7_tangential_damping_ratio_2");
+  EXPECT_EQ(sweep["points"][5]["varied"], (nlohmann::json{{"contact.tangential_damping_ratio", 2.0}}));
+  // The point ran with its value: its case.toml says so.
+  EXPECT_NE(read(dir_ / "out" / "points" / "H10_D7_tangential_damping_ratio_2" / "case.toml")
+                .find("tangential_damping_ratio = 2.0"),
+            std::string::npos);
+  const auto fits = json("compare/fits.json");
+  ASSERT_EQ(fits["groups"].size(), 2u);
+  for (std::size_t g = 0; g < 2; ++g) {
+    const auto& b = fits["groups"][g]["beverloo"]["dem"];
+    ASSERT_EQ(b.size(), 1u);
+    EXPECT_EQ(b[0]["n_points"], 3);  // the group's three orifices, not six
+    EXPECT_TRUE(b[0]["C_prime"]["value"].is_number()) << b[0].dump();
+  }
+  // Different damping, different flow: the two groups' fits differ.
+  EXPECT_NE(fits["groups"][0]["beverloo"]["dem"][0]["C_prime"], fits["groups"][1]["beverloo"]["dem"][0]["C_prime"]);
+  const auto cmp = json("compare/summary.json");
+  ASSERT_EQ(cmp["groups"].size(), 2u);
+  EXPECT_EQ(cmp["groups"][1]["varied"], (nlohmann::json{{"contact.tangential_damping_ratio", 2.0}}));
+  EXPECT_TRUE(cmp["groups"][1]["C_prime"]["dem"]["value"].is_number());
+  EXPECT_EQ(cmp["warnings"].dump().find(silo::kUnexplainedNull), std::string::npos) << cmp["warnings"].dump();
+  EXPECT_EQ(fits["warnings"].dump().find(silo::kUnexplainedNull), std::string::npos) << fits["warnings"].dump();
+  const std::string report = read(dir_ / "out" / "report.html");
+  EXPECT_NE(report.find("Fits per group"), std::string::npos);
+  EXPECT_NE(report.find("tangential_damping_ratio = 2"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "figures" / "groups_contact.tangential_damping_ratio.png"));
+  // --dry-run lists each point's varied value and finds them all done.
+  const Invocation dry = siloflow("sweep '" + (dir_ / "varied.toml").string() + "' --out '" +
+                                      (dir_ / "out").string() + "' --dry-run",
+                                  dir_ / "dry.log");
+  ASSERT_EQ(dry.status, 0) << dry.output;
+  EXPECT_NE(dry.output.find("H = 10, D = 6, contact.tangential_damping_ratio = 0.5, 1 run(s)"), std::string::npos)
+      << dry.output;
+  EXPECT_NE(dry.output.find("6 point(s), 6 done; 1 varied key(s) (product)"), std::string::npos) << dry.output;
+}
+
+TEST_F(VariedSweepRun, RestartRunsOnlyWhatIsMissing) {
+  ASSERT_EQ(first_.status, 0) << first_.output;
+  auto without_time = [](nlohmann::json j) {
+    j.at("provenance").erase("created_utc");
+    return j;
+  };
+  const auto fits_before = without_time(json("compare/fits.json"));
+  const std::string args = "sweep '" + (dir_ / "varied.toml").string() + "' --out '" + (dir_ / "out").string() +
+                           "' --no-report";
+  const Invocation again = siloflow(args, dir_ / "again.log");
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_EQ(again.output.find("started"), std::string::npos) << again.output;
+  fs::remove_all(dir_ / "out" / "points" / "H10_D6_tangential_damping_ratio_2");
+  const Invocation redo = siloflow(args, dir_ / "redo.log");
+  ASSERT_EQ(redo.status, 0) << redo.output;
+  EXPECT_NE(redo.output.find("point H = 10, D = 6, contact.tangential_damping_ratio = 2: DEM started"),
+            std::string::npos) << redo.output;
+  EXPECT_EQ(redo.output.find("damping_ratio = 0.5: DEM started"), std::string::npos) << redo.output;
+  EXPECT_EQ(without_time(json("compare/fits.json")), fits_before);  // the same seed, the same runs
 }
 
 }  // namespace
