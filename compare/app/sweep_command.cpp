@@ -81,6 +81,7 @@ nlohmann::json listing(const silo::SweepSpec& spec, const fs::path& sweep_dir, b
   j["calibrated"] = calibrated;  // POINT/continuum_calibrated/ and calibration/ (sweep --calibrated)
   j["orifice"] = spec.orifice;
   j["fill_height"] = spec.fill_height;
+  if (spec.cross) j["cross"] = {{"orifice", spec.cross->orifice}, {"fill_height", spec.cross->fill_height}};
   if (!spec.vary.empty()) {  // an unvaried sweep's listing stays as it was
     j["vary"] = nlohmann::json::array();
     for (const auto& a : spec.vary) j["vary"].push_back({{"key", a.key}, {"values", a.values}});

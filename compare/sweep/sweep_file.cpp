@@ -148,6 +148,42 @@ std::vector<SweepAxis> parse_vary(const toml::node& node, const std::string& ori
   return axes;
 }
 
+// sweep.cross = {orifice = D, fill_height = H}: both positive numbers.
+SweepCross parse_cross(const toml::node& node, const std::string& origin, const std::string& full) {
+  const auto* t = node.as_table();
+  if (!t) throw CaseError(origin, full, "expected a table {orifice = D, fill_height = H}, got " + node_kind(node));
+  double d = std::nan(""), h = std::nan("");
+  for (const auto& [k, v] : *t) {
+    const std::string name(k.str());
+    if (name != "orifice" && name != "fill_height")
+      throw CaseError(origin, full + "." + name, "unknown key (allowed: orifice, fill_height)");
+    const auto x = v.is_number() ? v.value<double>() : std::nullopt;
+    if (!x || !std::isfinite(*x) || *x <= 0)
+      throw CaseError(origin, full + "." + name, "expected a positive number, got " + node_kind(v));
+    (name == "orifice" ? d : h) = *x;
+  }
+  if (std::isnan(d) || std::isnan(h))
+    throw CaseError(origin, full, "needs both orifice and fill_height (where the two arms cross)");
+  return {d, h};
+}
+
+// The (H, D) of one combination's points: the product of the two lists (fill height major), or,
+// with sweep.cross, the fill heights at its orifice and then the orifices at its fill height, the
+// shared point once: the paper's Janssen and Beverloo arms without the points neither fit uses.
+std::vector<std::pair<double, double>> geometry(const SweepSpec& s) {
+  std::vector<std::pair<double, double>> out;
+  if (!s.cross) {
+    for (double H : s.fill_height)
+      for (double D : s.orifice) out.emplace_back(H, D);
+    return out;
+  }
+  for (double H : s.fill_height) out.emplace_back(H, s.cross->orifice);
+  for (double D : s.orifice)
+    if (std::find(out.begin(), out.end(), std::pair{s.cross->fill_height, D}) == out.end())
+      out.emplace_back(s.cross->fill_height, D);
+  return out;
+}
+
 // The combinations of the varied values: the product (the last key fastest) or the zip.
 std::vector<std::vector<nlohmann::json>> combinations(const std::vector<SweepAxis>& axes, const std::string& combine) {
   std::vector<std::vector<nlohmann::json>> out{{}};
@@ -238,13 +274,15 @@ SweepSpec parse_sweep(const std::string& toml_text, const std::filesystem::path&
       s.dem = *v;
     } else if (key == "vary") {
       vary_node = &node;
+    } else if (key == "cross") {
+      s.cross = parse_cross(node, origin, full);
     } else if (key == "calibrated") {
       auto v = node.value_exact<bool>();
       if (!v) throw CaseError(origin, full, "expected a boolean, got " + node_kind(node));
       s.calibrated = *v;
     } else {
       throw CaseError(origin, full, "unknown key in section [sweep] (allowed: base, orifice, "
-                                    "fill_height, set, continuum, dem, calibrated, [sweep.vary])");
+                                    "fill_height, cross, set, continuum, dem, calibrated, [sweep.vary])");
     }
   }
   if (!have_base) throw CaseError(origin, "sweep.base", "missing: the base case file is required");
@@ -252,6 +290,8 @@ SweepSpec parse_sweep(const std::string& toml_text, const std::filesystem::path&
     throw CaseError(origin, "sweep.dem", "dem = false with continuum = false leaves nothing to run");
   if (!s.dem && s.calibrated)
     throw CaseError(origin, "sweep.calibrated", "the calibration needs the DEM's fields: not with dem = false");
+  if (s.cross && (s.orifice.empty() || s.fill_height.empty()))
+    throw CaseError(origin, "sweep.cross", "the two arms need an orifice and a fill_height list");
   if (vary_node) s.vary = parse_vary(*vary_node, origin, s, extra_overrides, s.combine);
   if (s.orifice.empty() && s.fill_height.empty() && s.vary.empty())
     throw CaseError(origin, "sweep.orifice", "a sweep needs an orifice or fill_height list or [sweep.vary]");
@@ -277,38 +317,38 @@ SweepSpec parse_sweep(const std::string& toml_text, const std::filesystem::path&
   if (!swept_h) s.fill_height = {base.silo.fill_height};
   std::set<std::string> dirs;
   for (const auto& combo : combinations(s.vary, s.combine))
-    for (double H : s.fill_height)
-      for (double D : s.orifice) {
-        SweepPoint p;
-        p.orifice = D;
-        p.fill_height = H;
-        std::string name = sweep_point_name(H, D), where = "point H = " + shortest_decimal(H) + ", D = " + shortest_decimal(D);
-        std::vector<std::string> o = overrides;
-        for (std::size_t a = 0; a < s.vary.size(); ++a) {
-          p.varied[s.vary[a].key] = combo[a];
-          name += "_" + s.vary[a].label + "_" + sweep_value_text(combo[a]);
-          where += ", " + s.vary[a].key + " = " + sweep_value_text(combo[a]);
-          o.push_back(s.vary[a].key + "=" + override_text(combo[a]));
-        }
-        o.push_back("silo.orifice=" + shortest_decimal(D));
-        o.push_back("silo.fill_height=" + shortest_decimal(H));
-        try {
-          p.c = load_case(s.base, o);
-        } catch (const CaseError& e) {
-          const bool by_vary = p.varied.contains(e.key());
-          throw CaseError(origin, by_vary ? "sweep.vary." + e.key() : swept_d ? "sweep.orifice"
-                                  : swept_h ? "sweep.fill_height" : "sweep.vary",
-                          where + ": " + e.what());
-        }
-        if (swept_h && p.c.grains.count != 0)  // a varied grains.count
-          throw CaseError(origin, "sweep.vary.grains.count",
-                          where + ": a fill-height sweep needs grains.count = 0 (the count follows H)");
-        p.dir = "points/" + name;
-        if (!dirs.insert(p.dir).second)
-          throw CaseError(origin, "sweep.vary", where + ": its directory " + p.dir + " is another point's too");
-        p.c.name = s.name + "_" + name;
-        s.points.push_back(std::move(p));
+    for (const auto& [H, D] : geometry(s)) {
+      SweepPoint p;
+      p.orifice = D;
+      p.fill_height = H;
+      std::string name = sweep_point_name(H, D);
+      std::string where = "point H = " + shortest_decimal(H) + ", D = " + shortest_decimal(D);
+      std::vector<std::string> o = overrides;
+      for (std::size_t a = 0; a < s.vary.size(); ++a) {
+        p.varied[s.vary[a].key] = combo[a];
+        name += "_" + s.vary[a].label + "_" + sweep_value_text(combo[a]);
+        where += ", " + s.vary[a].key + " = " + sweep_value_text(combo[a]);
+        o.push_back(s.vary[a].key + "=" + override_text(combo[a]));
       }
+      o.push_back("silo.orifice=" + shortest_decimal(D));
+      o.push_back("silo.fill_height=" + shortest_decimal(H));
+      try {
+        p.c = load_case(s.base, o);
+      } catch (const CaseError& e) {
+        const bool by_vary = p.varied.contains(e.key());
+        throw CaseError(origin, by_vary ? "sweep.vary." + e.key() : swept_d ? "sweep.orifice"
+                                : swept_h ? "sweep.fill_height" : "sweep.vary",
+                        where + ": " + e.what());
+      }
+      if (swept_h && p.c.grains.count != 0)  // a varied grains.count
+        throw CaseError(origin, "sweep.vary.grains.count",
+                        where + ": a fill-height sweep needs grains.count = 0 (the count follows H)");
+      p.dir = "points/" + name;
+      if (!dirs.insert(p.dir).second)
+        throw CaseError(origin, "sweep.vary", where + ": its directory " + p.dir + " is another point's too");
+      p.c.name = s.name + "_" + name;
+      s.points.push_back(std::move(p));
+    }
   return s;
 }
 

@@ -4,6 +4,8 @@
 //   base = "../demo.toml"        # the base case, relative to the sweep file
 //   orifice = [9, 10, 11]        # D [d]; optional (default: the base case's D)
 //   fill_height = [50, 100]      # H [d]; optional (default: the base case's H)
+//   cross = {orifice = 14, fill_height = 250}  # optional: not the product of the two lists but
+//                                # two arms, the fill heights at D = 14 and the orifices at H = 250
 //   set = ["dem.runs=5"]         # optional "section.key=value" overrides for every point
 //   continuum = true             # optional: run the continuum side too (default true)
 //   dem = true                   # optional: run the DEM side (default true; false: a continuum-only
@@ -16,13 +18,14 @@
 //   "contact.wall_tangential_damping_ratio" = [0.3, 1, 3]
 //   combine = "product"          # or "zip": the i-th value of every key together (equal lengths)
 //
-// The points are the product of the orifice and fill-height lists, for each combination of the
+// The points are the product of the orifice and fill-height lists (or their two arms), for each combination of the
 // varied values (combinations outermost, in the file's key order). Validation is as strict as for case files: an
 // unknown key, a wrong type, an empty list, a repeated value or a point whose case is invalid is a
 // CaseError naming the sweep file and the key (the CLI exits with code 2 and writes nothing).
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,6 +34,11 @@
 #include "compare/case/case.hpp"
 
 namespace silo {
+
+// Where the two arms of a sweep.cross sweep meet.
+struct SweepCross {
+  double orifice = 0, fill_height = 0;  // D, H [d]
+};
 
 // One key of [sweep.vary]: its values as the schema types them (a real as a double).
 struct SweepAxis {
@@ -54,13 +62,15 @@ struct SweepSpec {
   std::filesystem::path base;          // the base case (resolved against the sweep file's folder)
   std::string name;                    // the sweep file's stem: default SWEEPDIR = out/<name>
   std::vector<double> orifice, fill_height;  // as listed (one value each if not listed: the base's)
+  std::optional<SweepCross> cross;     // the arms instead of the product of the lists
   std::vector<std::string> set;        // overrides applied to every point
   bool continuum = true;
   bool dem = true;
   bool calibrated = false;
   std::vector<SweepAxis> vary;         // [sweep.vary] in the file's order; empty: nothing varied
   std::string combine = "product";     // "product" or "zip" (of the varied keys' lists)
-  // Each combination of the varied values, then fill height, then orifice, in the listed orders.
+  // Each combination of the varied values, then fill height, then orifice, in the listed orders
+  // (with `cross`: the fill-height arm, then the rest of the orifice arm).
   std::vector<SweepPoint> points;
 };
 

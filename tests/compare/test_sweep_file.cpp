@@ -134,6 +134,24 @@ TEST_F(SweepFile, ZippedKeysTakeTheIthValueOfEach) {
   EXPECT_DOUBLE_EQ(s.points[0].c.contact.wall_tangential_damping_ratio, 1);
 }
 
+// sweep.cross: the fill heights at one orifice and the orifices at one fill height (the paper's
+// Janssen and Beverloo arms), not their product; the shared point once.
+TEST_F(SweepFile, CrossMakesTwoArms) {
+  const auto s = parse_sweep("[sweep]\nbase = \"../cases/base.toml\"\norifice = [9, 11, 14]\n"
+                             "fill_height = [50, 150, 250]\ncross = {orifice = 14, fill_height = 250}\n"
+                             "[sweep.vary]\n\"contact.friction\" = [0.3, 0.5]\n", file());
+  ASSERT_EQ(s.points.size(), 2u * 5u);
+  const std::vector<std::string> dirs{"H50_D14", "H150_D14", "H250_D14", "H250_D9", "H250_D11"};
+  for (std::size_t k = 0; k < 5; ++k) EXPECT_EQ(s.points[k].dir, "points/" + dirs[k] + "_friction_0.3");
+  EXPECT_EQ(s.points[9].dir, "points/H250_D11_friction_0.5");
+  const std::string base = "[sweep]\nbase = \"../cases/base.toml\"\norifice = [9]\n";
+  expect_error(base + "cross = {orifice = 14, fill_height = 250}\n", "sweep.cross");  // one list only
+  expect_error(base + "fill_height = [50]\ncross = {orifice = 14}\n", "sweep.cross");
+  expect_error(base + "fill_height = [50]\ncross = {orifice = 14, fill_height = -1}\n", "sweep.cross.fill_height");
+  expect_error(base + "fill_height = [50]\ncross = {orifice = 14, H = 1}\n", "sweep.cross.H");
+  expect_error(base + "fill_height = [50]\ncross = [14, 250]\n", "sweep.cross");
+}
+
 TEST_F(SweepFile, KeysSharingALeafAreNamedWithTheirSection) {
   const auto s = parse_sweep("[sweep]\nbase = \"../cases/base.toml\"\n[sweep.vary]\n"
                              "\"silo.width\" = [40]\n\"coarse_graining.width\" = [1, 2]\n", file());
