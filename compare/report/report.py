@@ -588,6 +588,8 @@ def group_tables(sw: Sweep, notes: list[str], path: Path) -> list[str]:
     sweep's tables; the numbers are compare/summary.json's and fits.json's groups, as written."""
     keys = sw.varied_keys
     cmp = {json.dumps(g["varied"], sort_keys=True): g for g in _groups(sw.compare)}
+    cal = {json.dumps(g["varied"], sort_keys=True): g
+           for g in _groups(sw.compare.get("calibrated") if isinstance(sw.compare, dict) else None)}
     fits = _groups(sw.fits)
     if not fits:
         notes.append(f"{path / 'compare' / 'fits.json'} has no \"groups\" (a sweep with [sweep.vary] fits per group)")
@@ -597,11 +599,15 @@ def group_tables(sw: Sweep, notes: list[str], path: Path) -> list[str]:
            "of the Janssen orifice, its standard error their spread.</p>"]
     for g in fits:
         label = group_figures.varied_label(g["varied"], keys)
-        c = cmp.get(json.dumps(g["varied"], sort_keys=True))
+        key = json.dumps(g["varied"], sort_keys=True)
+        c = cmp.get(key)
         out += [f"<h3>{esc(label)}</h3>",
                 compare_table(c, None, notes, f"{path} group {label}") if c is not None
-                else "<p class='no'>no compared numbers for this group in compare/summary.json</p>",
-                fits_tables(g, path)]
+                else "<p class='no'>no compared numbers for this group in compare/summary.json</p>"]
+        if key in cal:  # sweep --calibrated: DEM against the continuum with the calibrated mu(I)
+            out += ["<p>DEM against the continuum with the DEM-calibrated mu(I):</p>",
+                    _rows_table(compared_rows(cal[key]), "calibrated cont. ± err", "ratio cal./DEM")]
+        out.append(fits_tables(g, path))
     return out
 
 
@@ -657,8 +663,8 @@ def sweep_report(path: Path) -> Path:
             notes.append(f"point D = {fmt_num(p.orifice)}, H = {fmt_num(p.fill_height)}: "
                          f"{SIDE_LABEL[CALIBRATED]} results missing (no {CALIBRATED}/)")
     figure_html = sweep_figure_html(sw, path, notes)
-    cal = calibrated_table(sw.compare)
-    if sw.calibrated and cal is None:
+    cal = calibrated_table(sw.compare) if not sw.varied_keys else None  # varied: in the group tables
+    if sw.calibrated and cal is None and not sw.varied_keys:
         notes.append(f"{path / 'compare' / 'summary.json'} has no \"calibrated\" comparison")
     if sw.dem_run and not sw.varied_keys:
         body = ["<h2>Status</h2>", None,

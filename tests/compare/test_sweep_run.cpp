@@ -155,13 +155,15 @@ TEST_F(SweepRun, ChangedPointsAreRefused) {
   EXPECT_NE(r.output.find("different case"), std::string::npos) << r.output;
 }
 
-// A copy of the first sweep whose points' DEM fields are replaced by `fields(k)`.
+// A copy of a sweep whose points' DEM fields are replaced by `fields(k)` (default: the first
+// sweep's points).
 fs::path copy_with_fields(const fs::path& from, const fs::path& to,
-                          const std::function<silo::FieldSet(unsigned)>& fields) {
+                          const std::function<silo::FieldSet(unsigned)>& fields,
+                          const std::vector<std::string>& points = {"H10_D5", "H10_D6", "H10_D7"}) {
   fs::remove_all(to);
   fs::copy(from, to, fs::copy_options::recursive);
   unsigned k = 0;
-  for (const char* point : {"H10_D5", "H10_D6", "H10_D7"})
+  for (const std::string& point : points)
     silo::write_fields_h5(to / "points" / point / "dem" / "fields.h5", fields(++k), {{"source", "synthetic"}});
   return to;
 }
@@ -419,6 +421,30 @@ TEST_F(VariedSweepRun, RestartRunsOnlyWhatIsMissing) {
             std::string::npos) << redo.output;
   EXPECT_EQ(redo.output.find("damping_ratio = 0.5: DEM started"), std::string::npos) << redo.output;
   EXPECT_EQ(without_time(json("compare/fits.json")), fits_before);  // the same seed, the same runs
+}
+
+// `sweep --calibrated` of a varied sweep: one mu(I) from all groups' points, every point's
+// calibrated continuum, and the calibrated comparison per group, in the report's group tables.
+TEST_F(VariedSweepRun, CalibratedContinuumPerGroup) {
+  ASSERT_EQ(first_.status, 0) << first_.output;
+  std::vector<std::string> points;
+  for (const char* D : {"5", "6", "7"})
+    for (const char* r : {"0.5", "2"}) points.push_back(std::string("H10_D") + D + "_tangential_damping_ratio_" + r);
+  const fs::path out = copy_with_fields(dir_ / "out", dir_ / "calibrated",
+                                        [](unsigned k) { return silo::synthetic::synthetic_fields(k); }, points);
+  const Invocation r = siloflow("sweep '" + (dir_ / "varied.toml").string() + "' --out '" + out.string() +
+                                    "' --calibrated",
+                                dir_ / "calibrated.log");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const auto& p : points)
+    EXPECT_TRUE(fs::exists(out / "points" / p / "continuum_calibrated" / "summary.json")) << p;
+  const auto cmp = nlohmann::json::parse(read(out / "compare" / "summary.json"));
+  ASSERT_EQ(cmp["calibrated"]["groups"].size(), 2u) << cmp["calibrated"].dump();
+  for (const auto& g : cmp["calibrated"]["groups"])
+    EXPECT_TRUE(g["C_prime"]["continuum"]["value"].is_number()) << g.dump();
+  EXPECT_EQ(cmp["calibrated"]["groups"][1]["varied"], cmp["groups"][1]["varied"]);
+  EXPECT_NE(read(out / "report.html").find("DEM against the continuum with the DEM-calibrated mu(I):"),
+            std::string::npos);
 }
 
 }  // namespace
