@@ -241,7 +241,7 @@ int main(int argc, char** argv) {
   sweep_cmd->add_option("--jobs,-j", sweep_args.jobs, "points at once on this process (per MPI rank)")
       ->check(CLI::PositiveNumber);
   sweep_cmd->add_option("--set", sweep_args.overrides, "override a case key of every point: section.key=value");
-  sweep_cmd->add_flag("--dry-run", sweep_args.dry_run, "validate the sweep and list its points; run nothing");
+  sweep_cmd->add_flag("--dry-run", sweep_args.dry_run, "validate the sweep and list its points (with their varied values); run nothing");
   sweep_cmd->add_flag("--calibrated", sweep_args.calibrated,
                       "also solve each point's continuum with the mu(I) calibrated from the sweep's pooled "
                       "DEM fields (SWEEPDIR/calibration/, POINT/continuum_calibrated/)");
