@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from plotkit import Figure, footnote, missing_text, plt, save
+from plotkit import Figure, missing_text, plt, save
 from siloflow_io import SIDE_SHORT, value_err
 
 QUANTITIES = (("C_prime", "$C'$"), ("k", "$k$ / d"), ("K_base", r"$K_{base}$"),
@@ -60,9 +60,11 @@ def _axis(ax, values: list) -> dict:
     """x position of each value; numbers at themselves (log when they span 10x), others at ticks."""
     if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
         pos = {v: float(v) for v in values}
-        xs = [p for p in pos.values() if math.isfinite(p)]
+        xs = sorted({p for p in pos.values() if math.isfinite(p)})
         if xs and min(xs) > 0 and max(xs) >= 10 * min(xs):
             ax.set_xscale("log")
+            ax.minorticks_off()
+        ax.set_xticks(xs, [value_text(x) for x in xs])  # the swept values themselves
         return pos
     order = list(dict.fromkeys(values))
     ax.set_xticks(range(len(order)), [value_text(v) for v in order])
@@ -102,11 +104,13 @@ def key_figure(key: str, keys: list[str], groups: list[dict], out: Path) -> Figu
         ax.set_xlabel(key)
         ax.set_ylabel(label)
         ax.set_title(label, fontsize=10)
-    if axes[0].get_legend_handles_labels()[0]:
-        axes[0].legend(fontsize=7)
+    handles, labels = axes[0].get_legend_handles_labels()
+    if handles:  # under the panels, where it hides no point
+        fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=min(len(labels), 4),
+                   fontsize=8)
     fig.suptitle(f"Fitted quantities against {key} (one point per group; errors: the fits' standard errors)",
                  y=1.03)
-    footnote(fig, notes)
+    fig.tight_layout()  # the notes are in the panels and the report, not under the legend
     return Figure(save(fig, out / f"{PREFIX}{key}.png"), f"Fits against {key}",
                   f"C' and k (Beverloo, at the group's representative fill height), K_base and K_t "
                   f"(Janssen, at its representative orifice) and y_t0 (the mean over that orifice's fill "

@@ -158,8 +158,9 @@ SweepCross parse_cross(const toml::node& node, const std::string& origin, const 
     if (name != "orifice" && name != "fill_height")
       throw CaseError(origin, full + "." + name, "unknown key (allowed: orifice, fill_height)");
     const auto x = v.is_number() ? v.value<double>() : std::nullopt;
-    if (!x || !std::isfinite(*x) || *x <= 0)
-      throw CaseError(origin, full + "." + name, "expected a positive number, got " + node_kind(v));
+    if (!x) throw CaseError(origin, full + "." + name, "expected a number, got " + node_kind(v));
+    if (!std::isfinite(*x) || *x <= 0)
+      throw CaseError(origin, full + "." + name, "value " + shortest_decimal(*x) + " is outside the allowed range (0, inf)");
     (name == "orifice" ? d : h) = *x;
   }
   if (std::isnan(d) || std::isnan(h))

@@ -33,9 +33,12 @@ using silo::testing::Invocation;
 using silo::testing::read;
 using silo::testing::siloflow;
 
-// An empty temporary folder NAME holding base.toml, the tiny sweeps' base case.
+// An empty temporary folder NAME holding base.toml, the tiny sweeps' base case. Its name carries a
+// hash of the build folder: worktrees sharing /tmp would otherwise run their tests in one folder and
+// overwrite each other's sweeps (seen: a calibration rewritten between a run and its check).
 fs::path fresh_dir_with_tiny_base(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / name;
+  const fs::path dir = fs::temp_directory_path() /
+                       (name + "_" + std::to_string(std::hash<std::string>{}(SILOFLOW_BINARY_DIR) % 1000000));
   fs::remove_all(dir);
   fs::create_directories(dir);
   std::ofstream(dir / "base.toml") << "[silo]\nwidth = 16.0\norifice = 6.0\nfill_height = 10.0\n"
