@@ -412,6 +412,14 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
   const auto fits = silo::sweep_fits(results);
   auto comparison = silo::sweep_comparison(fits);
   if (!spec.points.empty()) comparison["rheology"] = rheology_note(spec.points.front().c, "the case's [rheology]");
+  // A varied rheology key gives each group its own mu(I): recorded beside its numbers.
+  if (comparison.contains("groups"))
+    for (auto& g : comparison["groups"])
+      for (const auto& p : spec.points)
+        if (p.varied == g["varied"]) {
+          g["rheology"] = rheology_note(p.c, "the case's [rheology] with the group's varied values");
+          break;
+        }
   if (calibration) {
     comparison["calibrated"] = silo::sweep_comparison(fits, "continuum_calibrated");
     comparison["calibrated"]["rheology"] = {{"source", calibration_source(spec.points.size())},

@@ -389,6 +389,7 @@ TEST_F(VariedSweepRun, PointsGroupsAndReport) {
   ASSERT_EQ(cmp["groups"].size(), 2u);
   EXPECT_EQ(cmp["groups"][1]["varied"], (nlohmann::json{{"contact.tangential_damping_ratio", 2.0}}));
   EXPECT_TRUE(cmp["groups"][1]["C_prime"]["dem"]["value"].is_number());
+  EXPECT_TRUE(cmp["groups"][1]["rheology"]["mu_s"].is_number());  // each group's mu(I) as run
   EXPECT_EQ(cmp["warnings"].dump().find(silo::kUnexplainedNull), std::string::npos) << cmp["warnings"].dump();
   EXPECT_EQ(fits["warnings"].dump().find(silo::kUnexplainedNull), std::string::npos) << fits["warnings"].dump();
   const std::string report = read(dir_ / "out" / "report.html");
