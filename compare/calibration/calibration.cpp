@@ -8,8 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "compare/calibration/cell_selection.hpp"
 #include "compare/case/case_file.hpp"
-#include "compare/fields/derived_fields.hpp"
 #include "compare/fields/field_io.hpp"
 #include "compare/io/atomic_file.hpp"
 #include "compare/io/null_warnings.hpp"
@@ -21,60 +21,20 @@ namespace {
 
 nlohmann::json num(double v) { return number_or_null(v); }
 
-double at(const std::vector<double>& v, std::size_t k) {
-  return k < v.size() ? v[k] : std::numeric_limits<double>::quiet_NaN();
-}
-
-// Linear propagation of independent errors of sigma_xx, sigma_xy, sigma_yy into
-// mu = tau / P, tau = sqrt(a^2 + sigma_xy^2), a = (sigma_xx - sigma_yy) / 2, P = (sigma_xx + sigma_yy) / 2:
-//   d mu / d sigma_xx = (a / tau - mu) / (2 P),  d mu / d sigma_yy = (-a / tau - mu) / (2 P),
-//   d mu / d sigma_xy = sigma_xy / (tau P).
-double mu_stderr(double sxx, double sxy, double syy, double exx, double exy, double eyy) {
-  const double a = 0.5 * (sxx - syy), P = 0.5 * (sxx + syy);
-  const double tau = std::hypot(a, sxy), mu = tau / P;
-  if (!(tau > 0)) return std::numeric_limits<double>::quiet_NaN();
-  const double gxx = (a / tau - mu) / (2 * P), gyy = (-a / tau - mu) / (2 * P), gxy = sxy / (tau * P);
-  return std::sqrt(gxx * gxx * exx * exx + gyy * gyy * eyy * eyy + gxy * gxy * exy * exy);
-}
-
-}  // namespace
-
-namespace {
-
-// Appends the cells of `fields` that pass the selection to r.I, r.mu, r.mu_stderr; clears
-// `weighted` when a selected cell has no usable stderr.
+// Appends the cells of `fields` that pass the selection (cell_selection.hpp's candidates) to r.I,
+// r.mu, r.mu_stderr; clears `weighted` when a selected cell has no usable stderr.
 void select_cells(const FieldSet& fields, const std::string& source, const CalibrationOptions& o,
                   CalibrationResult& r, bool& weighted) {
-  for (const char* name : {"vx", "vy", "sigma_xx", "sigma_xy", "sigma_yy"})
-    if (!fields.has(name))
-      throw std::runtime_error(source + ": field '" + std::string(name) + "' is missing (needed for mu(I))");
-  FieldSet fs = fields;
-  add_derived_fields(fs);  // pressure, shear_rate, inertial_number, mu_effective by one definition
-  const FieldGrid& g = fs.grid;
-  const auto& I = fs.at("inertial_number").value;
-  const auto& mu = fs.at("mu_effective").value;
-  const auto& P = fs.at("pressure").value;
-  const Field* packing = fs.has("phi") ? &fs.at("phi") : fs.has("density") ? &fs.at("density") : nullptr;
-  if (!packing) throw std::runtime_error(source + ": neither 'phi' nor 'density' is present");
-  const Field &sxx = fs.at("sigma_xx"), &sxy = fs.at("sigma_xy"), &syy = fs.at("sigma_yy");
-  const double x_lo = g.x0, x_hi = g.x0 + static_cast<double>(g.nx) * g.dx, y_lo = g.y0;
-  r.cells_total += g.size();
-  for (std::size_t j = 0; j < g.ny; ++j)
-    for (std::size_t i = 0; i < g.nx; ++i) {
-      const std::size_t k = g.index(i, j);
-      const double x = g.x_centre(i), y = g.y_centre(j);
-      if (x - x_lo < o.wall_margin || x_hi - x < o.wall_margin || y - y_lo < o.wall_margin) continue;
-      if (!(packing->value[k] > o.min_phi) || !(P[k] > o.min_pressure)) continue;
-      if (!(std::isfinite(I[k]) && I[k] >= o.min_I && I[k] <= o.max_I)) continue;
-      if (!(std::isfinite(mu[k]) && mu[k] > 0)) continue;
-      r.I.push_back(I[k]);
-      r.mu.push_back(mu[k]);
-      r.cell_source.push_back(r.sources.size());
-      const double e = mu_stderr(sxx.value[k], sxy.value[k], syy.value[k], at(sxx.stderr_value, k),
-                                 at(sxy.stderr_value, k), at(syy.stderr_value, k));
-      r.mu_stderr.push_back(e);
-      weighted = weighted && std::isfinite(e) && e > 0;
-    }
+  const CellFields c = derive_cell_fields(fields, source, {o, std::numeric_limits<double>::quiet_NaN()}, false);
+  r.cells_total += c.grid.size();
+  for (std::size_t k = 0; k < c.grid.size(); ++k) {
+    if (!c.candidate[k]) continue;
+    r.I.push_back(c.I[k]);
+    r.mu.push_back(c.mu[k]);
+    r.cell_source.push_back(r.sources.size());
+    r.mu_stderr.push_back(c.mu_se[k]);
+    weighted = weighted && std::isfinite(c.mu_se[k]) && c.mu_se[k] > 0;
+  }
 }
 
 }  // namespace
@@ -185,10 +145,8 @@ std::string cells_csv(const CalibrationResult& r) {
 
 }  // namespace
 
-CalibrationResult calibrate_result_dirs(const std::vector<std::filesystem::path>& dirs,
-                                        const std::filesystem::path& out_dir, const CalibrationOptions& o) {
+std::vector<FieldSet> read_dem_fields(const std::vector<std::filesystem::path>& dirs) {
   std::vector<FieldSet> fields;
-  std::vector<SourcedFields> sets;
   fields.reserve(dirs.size());
   for (const auto& dir : dirs) {
     const auto h5 = dir / "dem" / "fields.h5";
@@ -196,8 +154,16 @@ CalibrationResult calibrate_result_dirs(const std::vector<std::filesystem::path>
       throw CaseError(h5.string(), "(file)", "does not exist: not a DEM result directory (run "
                       "`siloflow dem CASE --out " + dir.string() + "` first)");
     fields.push_back(read_fields_h5(h5));
-    sets.push_back({&fields.back(), h5.string()});
   }
+  return fields;
+}
+
+CalibrationResult calibrate_result_dirs(const std::vector<std::filesystem::path>& dirs,
+                                        const std::filesystem::path& out_dir, const CalibrationOptions& o) {
+  const std::vector<FieldSet> fields = read_dem_fields(dirs);
+  std::vector<SourcedFields> sets;
+  for (std::size_t d = 0; d < dirs.size(); ++d)
+    sets.push_back({&fields[d], (dirs[d] / "dem" / "fields.h5").string()});
   CalibrationResult r = calibrate_mu_of_I(sets, o);
   // The case's mu(I), to draw beside the fit: a sweep's points share their [rheology].
   if (const auto case_file = dirs.front() / "case.toml"; std::filesystem::exists(case_file)) {

@@ -71,6 +71,9 @@ CalibrationResult calibrate_mu_of_I(const FieldSet& fields, const std::string& s
 CalibrationResult calibrate_mu_of_I(const std::vector<SourcedFields>& sets,
                                     const CalibrationOptions& options = {});
 
+// The dem/fields.h5 of each of DIRS, read, in order. A missing one is a CaseError naming it.
+std::vector<FieldSet> read_dem_fields(const std::vector<std::filesystem::path>& dirs);
+
 // calibration.json: values with errors, I range, cells used, chi2, the selection rules, sources,
 // the case's mu(I) (case_rheology, when known), and "curves": the fitted and the case's mu(I) on
 // 200 logarithmically spaced I over the selected cells' range (what the report draws, so that the
