@@ -1,0 +1,105 @@
+// The amplitude A of the nonlocal fluidity model (continuum/rheology_nonlocal.cpp,
+// continuum/fluidity.cpp; docs/physics.md 11.3 and 12.3) fitted to the DEM's fluidity field.
+//
+// The model: g - xi(mu)^2 lap g = g_loc(mu, p), with, in units d = rho = 1 (the DEM's),
+//   g      = gammadot / mu                                   (the fluidity)
+//   g_loc  = sqrt(p) (mu - mu_s) / (b mu)  for mu > mu_s and p > 0, else 0
+//   xi     = min(A / sqrt(|mu - mu_s|), xi_max)              (xi_max where mu = mu_s)
+// (the continuum also floors p at p_min = 1e-3; the cells fitted have p > min_pressure = 0.5, where
+// that floor never acts). On a cell where xi is not capped the equation reads
+//   y = A^2 x,   y = g - g_loc,   x = lap g / |mu - mu_s|,
+// linear in A^2 once mu_s and b are fixed (from the mu(I) fit: mu_s, and b = (mu_2 - mu_s) / I0
+// unless rheology.nonlocal_b sets it); a capped cell's equation does not involve A and is left out.
+//
+// Cells: the centres are the flowing cells (cell_selection.hpp); the 5-point Laplacian
+//   lap g = (g_E + g_W - 2 g_C) / dx^2 + (g_N + g_S - 2 g_C) / dy^2
+// (the continuum's cell-centred operator, fluidity.cpp, on the fields grid) needs the four
+// neighbours to be candidates (dense, confined, away from the walls) with a finite g; they need
+// not be flowing: an unresolved neighbour's g is a measurement with its error like any other.
+//
+// The fit: A^2 minimises
+//   chi2(A^2) = sum_k r_k^2 / var(r_k),   r = g - g_loc - xi^2 lap g,   xi^2 = min(A^2 / |dmu|, xi_max^2)
+// over every centre with a Laplacian (capped cells' r does not depend on A but keeps chi2
+// continuous), var(r) the linear propagation of the independent errors of gammadot, mu and p of
+// the five cells of the stencil (r depends on g = gammadot / mu at all five, on mu_C through g_loc
+// and xi, on p_C through g_loc). Why not the linear formula A^2 = sum w x y / sum w x^2: x = lap g
+// / |dmu| and y share g_C's noise with opposite signs (lap g holds -4 g_C), which biases it toward
+// A^2 < 0 wherever the Laplacian is noisy (the DEM's 1 d cells); with var(r) depending on A^2 the
+// chi2 above is the errors-in-variables (effective variance, York) likelihood, whose estimating
+// equation is unbiased. Minimised in ln A^2: a scan of 240 points over [1e-8, xi_max^2 max|dmu|]
+// (above it every cell is capped) and a golden section in the best bracket to 1e-13; a minimum
+// at either end is a failure (no nonlocal term, or A unconstrained). Without errors (some var(r)
+// not finite or 0) every var(r) is taken as 1.
+// Error of A^2 (statistical): the estimating equation's first-order propagation
+//   var(A^2) = sum_e (sum_k w_k x_k dr_k/de)^2 stderr(e)^2 / (sum_k w_k x_k^2)^2,  w = 1 / var(r),
+// over every input error e and the uncapped cells, which keeps the correlation between neighbouring
+// equations that share a cell (each g enters five of them), with x evaluated as y / A^2, the
+// model's noise-free x at the fit (the measured x is several times noisier than y and spoils the
+// cancellation between neighbours: the error came out 4 times too large in the tests); the
+// sum_k w_k x_k^2 of the denominator likewise; not rescaled by chi2/dof (reported:
+// well above 1, the model does not describe the DEM's fluidity to its errors). Unweighted:
+// var(A^2) = chi2/dof / sum x^2.
+// Error from mu(I): A^2(mu_s, mu_2, I0) refitted at each parameter +- one standard error (central
+// differences, a secant over the parameter's error, robust to the capped set changing), then
+// J C J^T with the mu(I) fit's covariance C. stderr(A) = stderr(A^2) / (2 A), both added in
+// quadrature.
+#pragma once
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "compare/calibration/cell_selection.hpp"
+#include "compare/fits/fits.hpp"
+
+namespace silo {
+
+// The continuum's pointwise definitions (rheology_nonlocal.cpp), d = rho = 1, p_min not applied.
+double nonlocal_local_fluidity(double mu, double p, double mu_s, double b);
+double nonlocal_cooperativity_length(double mu, double mu_s, double A, double xi_max);
+
+// One fields grid: g = gammadot / mu with the inputs' errors, and which cells are centres and
+// which may be neighbours. All arrays grid.size() long.
+struct FluidityCells {
+  FieldGrid grid;
+  std::vector<double> gammadot, gammadot_se, mu, mu_se, P, P_se;
+  std::vector<char> centre, neighbour;
+  double g(std::size_t k) const { return gammadot[k] / mu[k]; }
+};
+// From a calibration's cell fields: centres the flowing cells, neighbours the candidates.
+FluidityCells fluidity_cells(const CellFields& c);
+
+struct NonlocalCell {
+  std::size_t set = 0, k = 0;  // grid and cell index
+  double lap_g = 0, g_loc = 0;
+  bool capped = false;         // xi = xi_max at the fitted A: not in the fit
+};
+
+struct NonlocalFit {
+  FitParameter A;    // stderr: statistical and from mu(I) in quadrature
+  FitParameter A2;   // A^2 with its statistical error
+  double A_stat_error = std::numeric_limits<double>::quiet_NaN();
+  double A_mu_error = std::numeric_limits<double>::quiet_NaN();  // 0 when mu(I) was held exact
+  double mu_s = 0, b = 0, xi_max = 0;
+  FitParameter b_derived;  // b = (mu_2 - mu_s) / I0 with its error, or the fixed b (error 0)
+  std::size_t centres = 0;       // flowing cells offered
+  std::size_t cells_used = 0;    // uncapped cells with a Laplacian: the fit
+  std::size_t cells_capped = 0;  // with a Laplacian, xi capped
+  double chi2 = std::numeric_limits<double>::quiet_NaN();
+  std::size_t dof = 0;
+  bool weighted = false, converged = false;
+  std::size_t iterations = 0;    // chi2 evaluations
+  std::string message;           // why it failed (converged false)
+  std::vector<NonlocalCell> cells;  // every centre with a Laplacian
+};
+
+// A at fixed mu_s, b and xi_max (A_mu_error 0). Never throws for a failed fit: converged false
+// and message say why (too few cells, chi2 least at an end of the search).
+NonlocalFit fit_nonlocal_amplitude(const std::vector<FluidityCells>& sets, double mu_s, double b,
+                                   double xi_max);
+
+// The same with mu_s (and b, unless b_fixed > 0) from a mu(I) fit, its covariance propagated.
+NonlocalFit fit_nonlocal_amplitude(const std::vector<FluidityCells>& sets, const MuOfIFit& mu_fit,
+                                   double b_fixed, double xi_max);
+
+}  // namespace silo
