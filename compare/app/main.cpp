@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "compare/app/cell_calibration_command.hpp"
 #include "compare/app/commands.hpp"
 #include "compare/calibration/calibration.hpp"
 #include "compare/case/case_file.hpp"
@@ -255,6 +256,13 @@ int main(int argc, char** argv) {
   calibrate_cmd->add_option("dir", calibrate_dir, "result directory (with dem/fields.h5) or sweep directory")
       ->required();
   siloapp::add_calibration_options(calibrate_cmd, calibration_options, "");
+  std::string calibrate_model, calibrate_target;
+  calibrate_cmd->add_option("--model", calibrate_model,
+                            "calibrate this continuum model (mu_of_I, mu_of_I_phi_of_I, nonlocal) into "
+                            "DIR/calibration/MODEL/; without it, mu(I) into DIR/calibration/");
+  calibrate_cmd->add_option("--target", calibrate_target, "what --model is fitted to: cells (the default)");
+  siloapp::CellCalibrationArgs cell_calibration_args;
+  siloapp::add_cell_calibration_options(calibrate_cmd, cell_calibration_args);
   std::string reanalyse_dir;
   auto* reanalyse_cmd = app.add_subcommand(
       "reanalyse", "recompute the transition point and the stresses at it from the fields files of a "
@@ -354,8 +362,12 @@ int main(int argc, char** argv) {
     if (*calibrate_cmd) {
       if (mpi.rank != 0) return 0;
       siloapp::check_calibration_options(calibration_options, "");
+      const bool by_model = siloapp::check_cell_calibration_args(calibrate_model, calibrate_target, cell_calibration_args);
       const auto dirs = siloapp::calibration_dirs(calibrate_dir);
       lock_existing(calibrate_dir);
+      if (by_model)
+        return siloapp::cmd_calibrate_cells(dirs, calibrate_dir, calibrate_model, calibration_options,
+                                            cell_calibration_args);
       const auto r = silo::calibrate_result_dirs(dirs, calibrate_dir, calibration_options);
       std::cout << "calibrate: mu_s " << r.fit.mu_s.value << " +- " << r.fit.mu_s.error << ", mu_2 "
                 << r.fit.mu_2.value << " +- " << r.fit.mu_2.error << ", I0 " << r.fit.I0.value << " +- "
