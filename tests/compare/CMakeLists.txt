@@ -16,6 +16,11 @@ siloflow_add_test(test_compare_sweep_fits SOURCES test_sweep_fits.cpp LABELS uni
                   TIMEOUT 60)
 siloflow_add_test(test_compare_calibration SOURCES test_calibration.cpp LABELS unit
                   LIBS silo::compare TIMEOUT 60)
+# The cell calibration of each model; links the continuum to check the laws against its models,
+# and runs the program for the command line.
+siloflow_add_test(test_compare_cell_calibration SOURCES test_cell_calibration.cpp LABELS unit
+                  LIBS silo::compare silo::continuum TIMEOUT 120)
+add_dependencies(test_compare_cell_calibration siloflow)
 # A tiny sweep through the program: points, fits, restart, report.
 siloflow_add_test(test_compare_sweep_run SOURCES test_sweep_run.cpp LABELS case
                   LIBS silo::compare TIMEOUT 180)
