@@ -186,6 +186,7 @@ nlohmann::json cell_calibration_json(const CellCalibration& r) {
     j["dilatancy"]["law"] = "Phi(I) = phi_max - (phi_max - phi_min) I / (I_phi + I), on the flowing cells, "
                             "weights 1 / stderr(phi)^2";
     j["dilatancy"]["I_range"] = {num(r.dilatancy->I_min), num(r.dilatancy->I_max)};
+    j["dilatancy"]["slope_at_0"] = value_json(r.dilatancy->slope_at_0);
   }
   if (r.nonlocal) {
     const NonlocalFit& n = *r.nonlocal;
@@ -195,6 +196,8 @@ nlohmann::json cell_calibration_json(const CellCalibration& r) {
                 "cells with a 5-point Laplacian (compare/calibration/nonlocal_fit.hpp)"},
         {"A2", value_json(n.A2)},
         {"A_stderr_statistical", num(n.A_stat_error)},
+        {"A_stderr_method", n.weighted ? "parametric bootstrap: every cell's gammadot, mu, p redrawn from its stderr, refitted"
+                                       : "unweighted: chi2/dof / sum x^2"},
         {"A_stderr_from_mu_of_I", num(n.A_mu_error)},
         {"b", value_json(n.b_derived)},
         {"b_from", r.options.nonlocal_b > 0 ? "rheology.nonlocal_b" : "(mu_2 - mu_s) / I0 of the mu(I) fit"},
@@ -207,7 +210,9 @@ nlohmann::json cell_calibration_json(const CellCalibration& r) {
         {"chi2_per_dof", num(n.dof ? n.chi2 / static_cast<double>(n.dof) : std::nan(""))},
         {"weighted", n.weighted},
         {"converged", n.converged},
-        {"iterations", n.iterations},
+        {"chi2_evaluations", n.iterations},
+        {"bootstrap", n.bootstrap},
+        {"bootstrap_failed", n.bootstrap_failed},
         {"message", n.message}};
   }
   j["fixed"] = {{"rheology.nonlocal_xi_max", r.options.nonlocal_xi_max}, {"rheology.nonlocal_b", r.options.nonlocal_b}};

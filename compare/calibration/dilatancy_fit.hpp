@@ -19,6 +19,9 @@ double dilatancy_phi(double I, double phi_max, double phi_min, double I_phi);
 
 struct DilatancyFit {
   FitParameter phi_max, phi_min, I_phi;
+  // dPhi/dI at I = 0, -(phi_max - phi_min) / I_phi, error from the covariance (J C J^T): well
+  // determined even where the cells' I range shows no saturation and phi_min, I_phi trade off.
+  FitParameter slope_at_0;
   double I_min = 0, I_max = 0;  // I range of the cells used
   FitStatus status;             // covariance in (phi_max, phi_min, I_phi)
 };

@@ -7,6 +7,8 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <random>
+#include <utility>
 
 #include "compare/io/number_text.hpp"
 
@@ -15,71 +17,61 @@ namespace silo {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kMinA2 = 1e-8;           // A = 1e-4 d: the search's lower end
-constexpr std::size_t kScan = 240;        // logarithmic scan of A^2 before the golden section
+constexpr double kMinA2 = 1e-8;             // A = 1e-4 d: the search's lower end
+constexpr std::size_t kScan = 240;          // logarithmic scan of A^2 before the golden section
 constexpr double kGoldenTolerance = 1e-13;  // bracket in ln A^2 at the end: A^2 to ~1e-13 relative
+constexpr unsigned kBootstrapSeed = 20261215;  // fixed: a rerun gives the same errors
 
-// A centre cell with its stencil: nb = {C, E, W, N, S} (cell indices in its grid).
+// var(r) as a function of s = xi^2: every d r / d g is alpha + beta s, so var(r) = c0 + c1 s + c2 s^2.
+struct Quadratic {
+  double c0 = 0, c1 = 0, c2 = 0;
+  double at(double s) const { return c0 + s * (c1 + s * c2); }
+  void add(double alpha, double beta, double se) {
+    c0 += alpha * alpha * se * se;
+    c1 += 2 * alpha * beta * se * se;
+    c2 += beta * beta * se * se;
+  }
+};
+
+// A centre cell: r = y - s lap with y = g_C - g_loc, s = xi^2; x = lap / |dmu| (r = y - A^2 x
+// uncapped); var: the weight's var(r), from the five cells' g (header).
 struct Centre {
-  std::size_t set = 0, offset = 0;  // grid and the first cell of that grid among all grids' cells
-  std::array<std::size_t, 5> nb{};
+  std::size_t set = 0, k = 0;
   double dmu = 0, lap = 0, g_loc = 0, y = 0, x = 0;  // dmu = mu_C - mu_s (signed)
+  Quadratic var;
 };
-
-// The sources of error: gammadot, mu and p of every cell of every grid.
-enum Source : std::size_t { kGammadot = 0, kMu = 1, kPressure = 2 };
-std::size_t source(const Centre& c, std::size_t cell, Source what) { return 3 * (c.offset + cell) + what; }
-
-struct Term {
-  std::size_t source;
-  double coef;
-};
-
-// d r / d e for r = g_C - g_loc - s lap g, s = xi^2 (A^2 / |dmu| uncapped, xi_max^2 capped), for the
-// 11 inputs e of the stencil: g_m = gammadot_m / mu_m at the five cells, mu_C also through g_loc
-// and (uncapped) s, p_C through g_loc.
-std::array<Term, 12> residual_terms(const Centre& c, const FluidityCells& f, double s, bool cap, double mu_s,
-                                    double b) {
-  const double ix2 = 1 / (f.grid.dx * f.grid.dx), iy2 = 1 / (f.grid.dy * f.grid.dy);
-  const std::array<double, 5> dr_dg{1 + 2 * s * (ix2 + iy2), -s * ix2, -s * ix2, -s * iy2, -s * iy2};
-  std::array<Term, 12> t{};
-  for (std::size_t m = 0; m < 5; ++m) {
-    const std::size_t k = c.nb[m];
-    t[2 * m] = {source(c, k, kGammadot), dr_dg[m] / f.mu[k]};
-    t[2 * m + 1] = {source(c, k, kMu), -dr_dg[m] * f.g(k) / f.mu[k]};
-  }
-  const std::size_t kc = c.nb[0];
-  const double mu = f.mu[kc], p = f.P[kc];
-  const bool local = mu > mu_s && p > 0;
-  const double dgl_dmu = local ? std::sqrt(p) * mu_s / (b * mu * mu) : 0.0;
-  const double dgl_dp = local ? c.g_loc / (2 * p) : 0.0;
-  // d s / d mu = -s / dmu, so -(d s / d mu) lap g = s lap g / dmu.
-  t[10] = {source(c, kc, kMu), -dgl_dmu + (cap ? 0.0 : s * c.lap / c.dmu)};
-  t[11] = {source(c, kc, kPressure), -dgl_dp};
-  return t;
-}
-
-double source_stderr(const std::vector<FluidityCells>& sets, const std::vector<std::size_t>& offsets,
-                     std::size_t src) {
-  const std::size_t cell = src / 3;
-  const std::size_t set = static_cast<std::size_t>(
-      std::upper_bound(offsets.begin(), offsets.end(), cell) - offsets.begin() - 1);
-  const FluidityCells& f = sets[set];
-  const std::size_t k = cell - offsets[set];
-  switch (src % 3) {
-    case kGammadot: return f.gammadot_se[k];
-    case kMu: return f.mu_se[k];
-    default: return f.P_se[k];
-  }
-}
 
 bool valid_cell(const FluidityCells& f, std::size_t k) {
   return std::isfinite(f.gammadot[k]) && f.mu[k] > 0 && std::isfinite(f.mu[k]) && std::isfinite(f.P[k]);
 }
 
-// The centres with a defined Laplacian, at this mu_s and b.
-std::vector<Centre> centres(const std::vector<FluidityCells>& sets, const std::vector<std::size_t>& offsets,
-                            double mu_s, double b, std::size_t& offered) {
+// The centre at cell k with neighbours nb = {C, E, W, N, S}. var(r) from the errors of
+// g_m = gammadot_m / mu_m at the five cells (gammadot_m's and mu_m's): d r / d g_m = alpha_m +
+// beta_m s with C (1, 2 (ix2 + iy2)), E and W (0, -ix2), N and S (0, -iy2).
+Centre make_centre(const FluidityCells& f, std::size_t set, const std::array<std::size_t, 5>& nb, double mu_s,
+                   double b) {
+  Centre c;
+  c.set = set;
+  c.k = nb[0];
+  const double ix2 = 1 / (f.grid.dx * f.grid.dx), iy2 = 1 / (f.grid.dy * f.grid.dy);
+  const auto g = [&](std::size_t m) { return f.g(nb[m]); };
+  c.lap = (g(1) + g(2) - 2 * g(0)) * ix2 + (g(3) + g(4) - 2 * g(0)) * iy2;
+  c.dmu = f.mu[c.k] - mu_s;
+  c.g_loc = nonlocal_local_fluidity(f.mu[c.k], f.P[c.k], mu_s, b);
+  c.y = g(0) - c.g_loc;
+  c.x = c.dmu != 0 ? c.lap / std::abs(c.dmu) : 0.0;
+  const std::array<double, 5> alpha{1, 0, 0, 0, 0}, beta{2 * (ix2 + iy2), -ix2, -ix2, -iy2, -iy2};
+  for (std::size_t m = 0; m < 5; ++m) {
+    const std::size_t k = nb[m];
+    const double dg_dgd = 1 / f.mu[k], dg_dmu = -g(m) / f.mu[k];  // g = gammadot / mu
+    c.var.add(alpha[m] * dg_dgd, beta[m] * dg_dgd, f.gammadot_se[k]);
+    c.var.add(alpha[m] * dg_dmu, beta[m] * dg_dmu, f.mu_se[k]);
+  }
+  return c;
+}
+
+// The centres with a defined Laplacian, at this mu_s and b; `offered` counts the centre cells.
+std::vector<Centre> centres(const std::vector<FluidityCells>& sets, double mu_s, double b, std::size_t& offered) {
   std::vector<Centre> out;
   offered = 0;
   for (std::size_t s = 0; s < sets.size(); ++s) {
@@ -91,20 +83,10 @@ std::vector<Centre> centres(const std::vector<FluidityCells>& sets, const std::v
         if (!f.centre[k]) continue;
         ++offered;
         if (i == 0 || j == 0 || i + 1 == g.nx || j + 1 == g.ny || !valid_cell(f, k)) continue;
-        Centre c;
-        c.set = s;
-        c.offset = offsets[s];
-        c.nb = {k, k + 1, k - 1, k + g.nx, k - g.nx};
+        const std::array<std::size_t, 5> nb{k, k + 1, k - 1, k + g.nx, k - g.nx};
         bool ok = true;
-        for (std::size_t m = 1; m < 5; ++m) ok = ok && f.neighbour[c.nb[m]] && valid_cell(f, c.nb[m]);
-        if (!ok) continue;
-        const auto gv = [&](std::size_t m) { return f.g(c.nb[m]); };
-        c.lap = (gv(1) + gv(2) - 2 * gv(0)) / (g.dx * g.dx) + (gv(3) + gv(4) - 2 * gv(0)) / (g.dy * g.dy);
-        c.dmu = f.mu[k] - mu_s;
-        c.g_loc = nonlocal_local_fluidity(f.mu[k], f.P[k], mu_s, b);
-        c.y = gv(0) - c.g_loc;
-        c.x = c.dmu != 0 ? c.lap / std::abs(c.dmu) : 0.0;
-        out.push_back(c);
+        for (std::size_t m = 1; m < 5; ++m) ok = ok && f.neighbour[nb[m]] && valid_cell(f, nb[m]);
+        if (ok) out.push_back(make_centre(f, s, nb, mu_s, b));
       }
   }
   return out;
@@ -112,6 +94,72 @@ std::vector<Centre> centres(const std::vector<FluidityCells>& sets, const std::v
 
 bool capped(const Centre& c, double A2, double xi_max) {
   return c.dmu == 0 || A2 / std::abs(c.dmu) >= xi_max * xi_max;  // xi = min(A / sqrt|dmu|, xi_max)
+}
+
+// A^2 minimising chi2 (header), or NaN with `why`; `chi2_min` its chi2. weighted false: var = 1.
+double minimise_chi2(const std::vector<Centre>& cs, double xi_max, bool weighted, double& chi2_min,
+                     std::size_t& evaluations, std::string& why) {
+  const double s_cap = xi_max * xi_max;
+  const auto chi2 = [&](double A2) {
+    ++evaluations;
+    double sum = 0;
+    for (const Centre& c : cs) {
+      const bool cap = capped(c, A2, xi_max);
+      const double s = cap ? s_cap : A2 / std::abs(c.dmu), res = c.y - s * c.lap;
+      sum += res * res / (weighted ? c.var.at(s) : 1.0);
+    }
+    return sum;
+  };
+  // Above xi_max^2 max|dmu| every cell is capped (chi2 constant); A below 1e-4 d is no nonlocal term.
+  double dmu_max = 0;
+  for (const Centre& c : cs) dmu_max = std::max(dmu_max, std::abs(c.dmu));
+  const double q_lo = std::log(kMinA2), q_hi = std::log(std::max(s_cap * dmu_max, 10 * kMinA2));
+  std::size_t best = 0;
+  double best_chi2 = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i <= kScan; ++i) {
+    const double v = chi2(std::exp(q_lo + (q_hi - q_lo) * static_cast<double>(i) / kScan));
+    if (v < best_chi2) best_chi2 = v, best = i;
+  }
+  if (best == 0) {
+    why = "chi2 is least at A = " + shortest_decimal(std::sqrt(kMinA2)) +
+          " d, the lower bound: the DEM's fluidity shows no nonlocal term on these cells";
+    return kNaN;
+  }
+  if (best == kScan) {
+    why = "chi2 is least where every cell's xi is capped at xi_max: A is not constrained";
+    return kNaN;
+  }
+  // Golden section in ln A^2 within the scan's bracket.
+  const double step = (q_hi - q_lo) / kScan, phi = 0.5 * (std::sqrt(5.0) - 1);
+  double a = q_lo + step * static_cast<double>(best - 1), d = q_lo + step * static_cast<double>(best + 1);
+  double u = d - phi * (d - a), v = a + phi * (d - a);
+  double fu = chi2(std::exp(u)), fv = chi2(std::exp(v));
+  while (d - a > kGoldenTolerance) {
+    if (fu < fv) {
+      d = v, v = u, fv = fu;
+      u = d - phi * (d - a);
+      fu = chi2(std::exp(u));
+    } else {
+      a = u, u = v, fu = fv;
+      v = a + phi * (d - a);
+      fv = chi2(std::exp(v));
+    }
+  }
+  const double A2 = std::exp(0.5 * (a + d));
+  chi2_min = chi2(A2);
+  return A2;
+}
+
+// One draw of the inputs from N(value, stderr^2), independently per cell and field (NaN stderr:
+// left as is).
+std::vector<FluidityCells> perturbed(const std::vector<FluidityCells>& sets, std::mt19937& rng) {
+  std::normal_distribution<double> z(0, 1);
+  std::vector<FluidityCells> out = sets;
+  for (FluidityCells& f : out)
+    for (std::size_t k = 0; k < f.mu.size(); ++k)
+      for (auto [v, se] : {std::pair{&f.gammadot, &f.gammadot_se}, {&f.mu, &f.mu_se}, {&f.P, &f.P_se}})
+        if (std::isfinite((*se)[k])) (*v)[k] += (*se)[k] * z(rng);
+  return out;
 }
 
 }  // namespace
@@ -141,7 +189,8 @@ FluidityCells fluidity_cells(const CellFields& c) {
   return f;
 }
 
-NonlocalFit fit_nonlocal_amplitude(const std::vector<FluidityCells>& sets, double mu_s, double b, double xi_max) {
+NonlocalFit fit_nonlocal_amplitude(const std::vector<FluidityCells>& sets, double mu_s, double b, double xi_max,
+                                   std::size_t bootstrap) {
   NonlocalFit r;
   r.mu_s = mu_s;
   r.b = b;
@@ -152,118 +201,66 @@ NonlocalFit fit_nonlocal_amplitude(const std::vector<FluidityCells>& sets, doubl
     r.message = "b and xi_max must be > 0";
     return r;
   }
-  std::vector<std::size_t> offsets{0};
-  for (const auto& f : sets) offsets.push_back(offsets.back() + f.grid.size());
-  const std::vector<Centre> cs = centres(sets, offsets, mu_s, b, r.centres);
+  const std::vector<Centre> cs = centres(sets, mu_s, b, r.centres);
   const std::size_t n = cs.size();
   if (n < 2) {
     r.message = "only " + std::to_string(n) + " flowing cells have a Laplacian (four selected neighbours)";
     return r;
   }
-  const auto variance = [&](const Centre& c, double s, bool cap) {
-    double v = 0;
-    for (const Term& t : residual_terms(c, sets[c.set], s, cap, mu_s, b)) {
-      const double se = source_stderr(sets, offsets, t.source);
-      v += t.coef * t.coef * se * se;
-    }
-    return v;
-  };
   r.weighted = true;
-  for (const Centre& c : cs) {
-    const double v = variance(c, 0.0, false);
-    r.weighted = r.weighted && std::isfinite(v) && v > 0;
-  }
-  // chi2(A^2) = sum r^2 / var(r) with s = min(A^2 / |dmu|, xi_max^2): continuous in A^2.
-  const auto chi2 = [&](double A2) {
-    ++r.iterations;
-    double sum = 0;
-    for (const Centre& c : cs) {
-      const bool cap = capped(c, A2, xi_max);
-      const double s = cap ? xi_max * xi_max : A2 / std::abs(c.dmu);
-      const double res = c.y - s * c.lap;
-      sum += res * res / (r.weighted ? variance(c, s, cap) : 1.0);
-    }
-    return sum;
-  };
-  // A^2 beyond xi_max^2 max|dmu| caps every cell (chi2 constant); A below 1e-4 d is no nonlocal term.
-  double dmu_max = 0;
-  for (const Centre& c : cs) dmu_max = std::max(dmu_max, std::abs(c.dmu));
-  const double q_lo = std::log(kMinA2), q_hi = std::log(std::max(xi_max * xi_max * dmu_max, 10 * kMinA2));
-  std::size_t best = 0;
-  std::vector<double> scan(kScan + 1);
-  for (std::size_t i = 0; i <= kScan; ++i) {
-    scan[i] = chi2(std::exp(q_lo + (q_hi - q_lo) * static_cast<double>(i) / kScan));
-    if (scan[i] < scan[best]) best = i;
-  }
-  if (best == 0) {
-    r.message = "chi2 is least at A = " + shortest_decimal(std::sqrt(kMinA2)) +
-                " d, the lower bound: the DEM's fluidity shows no nonlocal term on these cells";
-    return r;
-  }
-  if (best == kScan) {
-    r.message = "chi2 is least where every cell's xi is capped at xi_max: A is not constrained";
-    return r;
-  }
-  // Golden section in ln A^2 within the scan's bracket.
-  const double step = (q_hi - q_lo) / kScan, phi = 0.5 * (std::sqrt(5.0) - 1);
-  double a = q_lo + step * static_cast<double>(best - 1), d = q_lo + step * static_cast<double>(best + 1);
-  double u = d - phi * (d - a), v = a + phi * (d - a);
-  double fu = chi2(std::exp(u)), fv = chi2(std::exp(v));
-  while (d - a > kGoldenTolerance) {
-    if (fu < fv) {
-      d = v, v = u, fv = fu;
-      u = d - phi * (d - a);
-      fu = chi2(std::exp(u));
-    } else {
-      a = u, u = v, fu = fv;
-      v = a + phi * (d - a);
-      fv = chi2(std::exp(v));
-    }
-  }
-  const double A2 = std::exp(0.5 * (a + d));
+  for (const Centre& c : cs) r.weighted = r.weighted && std::isfinite(c.var.c0) && c.var.c0 > 0;
+  const double A2 = minimise_chi2(cs, xi_max, r.weighted, r.chi2, r.iterations, r.message);
+  if (!std::isfinite(A2)) return r;
   r.converged = true;
-  r.chi2 = chi2(A2);
   r.dof = n - 1;
-  // The statistical error: first-order propagation through the estimating equation (header).
-  double S = 0;
-  std::vector<double> acc(3 * offsets.back(), 0.0);
   for (const Centre& c : cs) {
-    if (capped(c, A2, xi_max)) continue;
-    ++r.cells_used;
-    // The noise-free x the first-order formula needs, from the model at the fit: y / A^2 (y holds
-    // one cell's g, x its Laplacian, several times noisier; with the noisy x the cancellation
-    // between neighbouring equations that share a cell is lost and the error overestimated).
-    const double s = A2 / std::abs(c.dmu), w = r.weighted ? 1 / variance(c, s, false) : 1.0, x = c.y / A2;
-    S += w * x * x;
-    if (r.weighted)
-      for (const Term& t : residual_terms(c, sets[c.set], s, false, mu_s, b)) acc[t.source] += w * x * t.coef;
+    const bool cap = capped(c, A2, xi_max);
+    r.cells_used += cap ? 0 : 1;
+    r.cells.push_back({c.set, c.k, c.lap, c.g_loc, cap});
   }
   r.cells_capped = n - r.cells_used;
-  double var_A2 = 0;
-  if (r.weighted) {
-    for (std::size_t src = 0; src < acc.size(); ++src)
-      if (acc[src] != 0) {
-        const double se = source_stderr(sets, offsets, src);
-        var_A2 += acc[src] * acc[src] * se * se;
-      }
-    var_A2 /= S * S;
-  } else {
-    var_A2 = r.chi2 / static_cast<double>(r.dof) / S;
+  r.A2.value = A2;
+  r.A.value = std::sqrt(A2);
+  if (!r.weighted) {  // no input errors: the residuals' scatter, var(A^2) = chi2/dof / sum x^2
+    double S = 0;
+    for (const Centre& c : cs)
+      if (!capped(c, A2, xi_max)) S += c.x * c.x;
+    r.A2.error = std::sqrt(r.chi2 / static_cast<double>(r.dof) / S);
+    r.A.error = r.A2.error / (2 * r.A.value);
+  } else if (bootstrap >= 2) {  // the input errors through the whole fit (header)
+    std::mt19937 rng(kBootstrapSeed);
+    double s1 = 0, s2 = 0, q1 = 0, q2 = 0;
+    std::size_t ok = 0;
+    for (std::size_t d = 0; d < bootstrap; ++d) {
+      std::size_t unused = 0;
+      std::string why;
+      double chi2 = 0;
+      const double a2 = minimise_chi2(centres(perturbed(sets, rng), mu_s, b, unused), xi_max, true, chi2, unused, why);
+      if (!std::isfinite(a2)) continue;
+      ++ok;
+      s1 += a2, s2 += a2 * a2, q1 += std::sqrt(a2), q2 += a2;
+    }
+    r.bootstrap = bootstrap;
+    r.bootstrap_failed = bootstrap - ok;
+    if (ok >= 2) {
+      const double m = static_cast<double>(ok);
+      r.A2.error = std::sqrt(std::max(0.0, (s2 - s1 * s1 / m) / (m - 1)));
+      r.A.error = std::sqrt(std::max(0.0, (q2 - q1 * q1 / m) / (m - 1)));
+    }
+    if (10 * r.bootstrap_failed > bootstrap)
+      r.message = std::to_string(r.bootstrap_failed) + " of " + std::to_string(bootstrap) +
+                  " redrawn fits failed: A is barely constrained by the cells";
   }
-  r.A2 = {A2, std::sqrt(var_A2)};
-  r.A = {std::sqrt(A2), r.A2.error / (2 * std::sqrt(A2))};
   r.A_stat_error = r.A.error;
-  r.cells.reserve(n);
-  for (const Centre& c : cs) r.cells.push_back({c.set, c.nb[0], c.lap, c.g_loc, capped(c, A2, xi_max)});
   return r;
 }
 
 NonlocalFit fit_nonlocal_amplitude(const std::vector<FluidityCells>& sets, const MuOfIFit& mu_fit, double b_fixed,
-                                   double xi_max) {
+                                   double xi_max, std::size_t bootstrap) {
   const auto slope = [&](const Eigen::Vector3d& t) { return b_fixed > 0 ? b_fixed : (t[1] - t[0]) / t[2]; };
   const Eigen::Vector3d theta(mu_fit.mu_s.value, mu_fit.mu_2.value, mu_fit.I0.value);
   const Eigen::Vector3d se(mu_fit.mu_s.error, mu_fit.mu_2.error, mu_fit.I0.error);
-  NonlocalFit r = fit_nonlocal_amplitude(sets, theta[0], slope(theta), xi_max);
+  NonlocalFit r = fit_nonlocal_amplitude(sets, theta[0], slope(theta), xi_max, bootstrap);
   Eigen::Matrix3d C = Eigen::Matrix3d::Constant(kNaN);
   if (mu_fit.status.covariance.size() == 9)
     C = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(mu_fit.status.covariance.data());
@@ -286,8 +283,8 @@ NonlocalFit fit_nonlocal_amplitude(const std::vector<FluidityCells>& sets, const
     Eigen::Vector3d hi = theta, lo = theta;
     hi[p] += se[p];
     lo[p] -= se[p];
-    const NonlocalFit a = fit_nonlocal_amplitude(sets, hi[0], slope(hi), xi_max);
-    const NonlocalFit z = fit_nonlocal_amplitude(sets, lo[0], slope(lo), xi_max);
+    const NonlocalFit a = fit_nonlocal_amplitude(sets, hi[0], slope(hi), xi_max, 0);
+    const NonlocalFit z = fit_nonlocal_amplitude(sets, lo[0], slope(lo), xi_max, 0);
     if (!a.converged || !z.converged) {
       r.A_mu_error = kNaN;
       r.A.error = kNaN;

@@ -20,25 +20,31 @@
 // The fit: A^2 minimises
 //   chi2(A^2) = sum_k r_k^2 / var(r_k),   r = g - g_loc - xi^2 lap g,   xi^2 = min(A^2 / |dmu|, xi_max^2)
 // over every centre with a Laplacian (capped cells' r does not depend on A but keeps chi2
-// continuous), var(r) the linear propagation of the independent errors of gammadot, mu and p of
-// the five cells of the stencil (r depends on g = gammadot / mu at all five, on mu_C through g_loc
-// and xi, on p_C through g_loc). Why not the linear formula A^2 = sum w x y / sum w x^2: x = lap g
-// / |dmu| and y share g_C's noise with opposite signs (lap g holds -4 g_C), which biases it toward
-// A^2 < 0 wherever the Laplacian is noisy (the DEM's 1 d cells); with var(r) depending on A^2 the
-// chi2 above is the errors-in-variables (effective variance, York) likelihood, whose estimating
+// continuous), var(r) the linear propagation of the errors of g = gammadot / mu at the five cells of
+// the stencil (gammadot's and mu's, independent), a quadratic in xi^2. The errors of mu_C and p_C
+// through xi and g_loc are left out of var(r): with them a cell whose |mu - mu_s| is within its
+// error gets a var(r) growing as xi^4, and chi2 falls without bound as A grows and every cell is
+// capped (it did on the DEM's fields); they are in the error of A (the bootstrap below). Why not
+// the linear formula A^2 = sum w x y / sum w x^2: x = lap g / |dmu| and y share g_C's noise with
+// opposite signs (lap g holds -4 g_C), which biases it toward A^2 < 0 wherever the Laplacian is
+// noisy (it gave A^2 < 0 on the demo's DEM fields); with var(r) depending on A^2 the chi2 above
+// is the errors-in-variables (effective variance, York) form, whose estimating
 // equation is unbiased. Minimised in ln A^2: a scan of 240 points over [1e-8, xi_max^2 max|dmu|]
 // (above it every cell is capped) and a golden section in the best bracket to 1e-13; a minimum
 // at either end is a failure (no nonlocal term, or A unconstrained). Without errors (some var(r)
 // not finite or 0) every var(r) is taken as 1.
-// Error of A^2 (statistical): the estimating equation's first-order propagation
-//   var(A^2) = sum_e (sum_k w_k x_k dr_k/de)^2 stderr(e)^2 / (sum_k w_k x_k^2)^2,  w = 1 / var(r),
-// over every input error e and the uncapped cells, which keeps the correlation between neighbouring
-// equations that share a cell (each g enters five of them), with x evaluated as y / A^2, the
-// model's noise-free x at the fit (the measured x is several times noisier than y and spoils the
-// cancellation between neighbours: the error came out 4 times too large in the tests); the
-// sum_k w_k x_k^2 of the denominator likewise; not rescaled by chi2/dof (reported:
-// well above 1, the model does not describe the DEM's fluidity to its errors). Unweighted:
-// var(A^2) = chi2/dof / sum x^2.
+// Error of A (statistical): a parametric bootstrap, the input errors carried through the whole fit:
+// `bootstrap` (100) redraws of every cell's gammadot, mu and p from N(value, stderr^2),
+// independently, each refitted; the standard deviation of their A (and A^2). It keeps what a
+// linearisation loses here: each g enters five equations (the neighbours' errors are correlated),
+// and the Laplacian's noise is comparable with its signal on the DEM's 1 d cells, so that the
+// first-order formula evaluated at the measured x is off by a factor 4 (the synthetic tests) and
+// at the model's x (y / A^2) by a factor 3 to 8 on the DEM's fields where the model fits poorly.
+// The tests check the bootstrap's errors against the spread over independent noisy fields. Not
+// rescaled by chi2/dof (reported: far from 1, the per-cell errors or the model are off). The
+// seed is fixed (reruns agree); a warning in message when more than 10 % of the redraws fail.
+// Without errors (some var(r) not finite or 0) every var(r) is 1 and
+// var(A^2) = chi2/dof / sum x^2 over the uncapped cells.
 // Error from mu(I): A^2(mu_s, mu_2, I0) refitted at each parameter +- one standard error (central
 // differences, a secant over the parameter's error, robust to the capped set changing), then
 // J C J^T with the mu(I) fit's covariance C. stderr(A) = stderr(A^2) / (2 A), both added in
@@ -88,18 +94,20 @@ struct NonlocalFit {
   double chi2 = std::numeric_limits<double>::quiet_NaN();
   std::size_t dof = 0;
   bool weighted = false, converged = false;
-  std::size_t iterations = 0;    // chi2 evaluations
-  std::string message;           // why it failed (converged false)
+  std::size_t iterations = 0;    // chi2 evaluations of the fit
+  std::size_t bootstrap = 0, bootstrap_failed = 0;  // redraws made, and failed
+  std::string message;           // why it failed (converged false), or a warning
   std::vector<NonlocalCell> cells;  // every centre with a Laplacian
 };
 
-// A at fixed mu_s, b and xi_max (A_mu_error 0). Never throws for a failed fit: converged false
-// and message say why (too few cells, chi2 least at an end of the search).
+// A at fixed mu_s, b and xi_max (A_mu_error 0); bootstrap < 2: no statistical error (NaN). Never
+// throws for a failed fit: converged false and message say why (too few cells, chi2 least at an
+// end of the search).
 NonlocalFit fit_nonlocal_amplitude(const std::vector<FluidityCells>& sets, double mu_s, double b,
-                                   double xi_max);
+                                   double xi_max, std::size_t bootstrap = 100);
 
 // The same with mu_s (and b, unless b_fixed > 0) from a mu(I) fit, its covariance propagated.
 NonlocalFit fit_nonlocal_amplitude(const std::vector<FluidityCells>& sets, const MuOfIFit& mu_fit,
-                                   double b_fixed, double xi_max);
+                                   double b_fixed, double xi_max, std::size_t bootstrap = 100);
 
 }  // namespace silo

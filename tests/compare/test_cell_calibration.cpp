@@ -148,6 +148,9 @@ TEST(CellCalibration, RecoversMuOfIAndPhiOfIWithinErrors) {
   ASSERT_TRUE(r.dilatancy.has_value());
   EXPECT_TRUE(r.dilatancy->status.weighted);
   EXPECT_NEAR(r.dilatancy->status.chi2 / static_cast<double>(r.dilatancy->status.dof), 1.0, 0.15);
+  const double slope = -(kPhiMax - kPhiMin) / kIPhi;
+  EXPECT_NEAR(r.dilatancy->slope_at_0.value, slope, 3 * r.dilatancy->slope_at_0.error);
+  EXPECT_LT(r.dilatancy->slope_at_0.error, 0.1 * std::abs(slope));
   EXPECT_NEAR(r.mu.status.chi2 / static_cast<double>(r.mu.status.dof), 1.0, 0.15);
   EXPECT_THROW((void)r.at("rheology.nonlocal_A"), std::out_of_range);
   // The plain mu(I) model shares the same mu(I) fit and has no Phi(I).
@@ -260,7 +263,9 @@ TEST(NonlocalFit, RecoversAFromAnExactFluidityField) {
 // With noise: within 3 standard errors for one draw; over 200 draws the pulls (A - A_true) /
 // stderr have mean 0 within 0.21 (3 / sqrt(200)) and standard deviation 1 within 0.15 (3 sigma of
 // a sample sd of 200 pulls, 3 / sqrt(400)): the errors are honest and the estimator unbiased at
-// this noise. (With the noisy x in the error formula, nonlocal_fit.hpp, the sd was 0.26.)
+// this noise. Each error from 40 redraws is itself uncertain by 1 / sqrt(2 * 40) = 11 %, which
+// widens the pulls' sd by 0.6 % only. (A first-order error formula at the measured x gave sd 0.26:
+// nonlocal_fit.hpp.)
 TEST(NonlocalFit, RecoversAWithHonestErrorsFromANoisyField) {
   const FluidityCells exact = nonlocal_cells();
   const NonlocalFit one = fit_nonlocal_amplitude({noisy(exact, 1)}, kNonlocalMuS, kB, kXiMax);
@@ -269,9 +274,11 @@ TEST(NonlocalFit, RecoversAWithHonestErrorsFromANoisyField) {
   EXPECT_NEAR(one.A.value, kA, 3 * one.A.error);
   EXPECT_LT(one.A.error, 0.1 * kA);
   constexpr int kDraws = 200;
+  constexpr std::size_t kRedraws = 40;
   double sum = 0, sum2 = 0;
   for (int d = 0; d < kDraws; ++d) {
-    const NonlocalFit r = fit_nonlocal_amplitude({noisy(exact, 100 + static_cast<unsigned>(d))}, kNonlocalMuS, kB, kXiMax);
+    const NonlocalFit r =
+        fit_nonlocal_amplitude({noisy(exact, 100 + static_cast<unsigned>(d))}, kNonlocalMuS, kB, kXiMax, kRedraws);
     ASSERT_TRUE(r.converged) << r.message;
     const double pull = (r.A.value - kA) / r.A.error;
     sum += pull;
