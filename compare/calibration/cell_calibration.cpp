@@ -205,6 +205,7 @@ nlohmann::json cell_calibration_json(const CellCalibration& r) {
         {"centres", n.centres},
         {"cells_used", n.cells_used},
         {"cells_capped", n.cells_capped},
+        {"laplacian_resolved", n.laplacian_resolved},
         {"chi2", num(n.chi2)},
         {"dof", n.dof},
         {"chi2_per_dof", num(n.dof ? n.chi2 / static_cast<double>(n.dof) : std::nan(""))},

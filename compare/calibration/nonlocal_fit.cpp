@@ -208,11 +208,24 @@ NonlocalFit fit_nonlocal_amplitude(const std::vector<FluidityCells>& sets, doubl
     return r;
   }
   r.weighted = true;
-  for (const Centre& c : cs) r.weighted = r.weighted && std::isfinite(c.var.c0) && c.var.c0 > 0;
+  for (const Centre& c : cs) {
+    r.weighted = r.weighted && std::isfinite(c.var.c0) && c.var.c0 > 0;
+    // var(lap g) is var(r)'s s^2 coefficient (d r / d g_m = alpha_m + beta_m s, beta the Laplacian's).
+    if (std::abs(c.lap) > 2 * std::sqrt(c.var.c2)) ++r.laplacian_resolved;
+  }
   const double A2 = minimise_chi2(cs, xi_max, r.weighted, r.chi2, r.iterations, r.message);
   if (!std::isfinite(A2)) return r;
   r.converged = true;
   r.dof = n - 1;
+  // Pure noise puts 4.55 % of the |lap g| above 2 standard errors; fewer than 3 binomial sigma
+  // above that is no resolved Laplacian: A then fits noise (nonlocal_fit.hpp).
+  const double nd = static_cast<double>(n), p_noise = 0.0455;
+  if (static_cast<double>(r.laplacian_resolved) < nd * p_noise + 3 * std::sqrt(nd * p_noise * (1 - p_noise))) {
+    r.converged = false;
+    r.message = "lap g exceeds 2 standard errors on only " + std::to_string(r.laplacian_resolved) + " of " +
+                std::to_string(n) + " cells, no more than noise gives: the fluidity's Laplacian is not resolved "
+                "and A would fit noise";
+  }
   for (const Centre& c : cs) {
     const bool cap = capped(c, A2, xi_max);
     r.cells_used += cap ? 0 : 1;

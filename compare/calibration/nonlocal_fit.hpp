@@ -31,8 +31,15 @@
 // is the errors-in-variables (effective variance, York) form, whose estimating
 // equation is unbiased. Minimised in ln A^2: a scan of 240 points over [1e-8, xi_max^2 max|dmu|]
 // (above it every cell is capped) and a golden section in the best bracket to 1e-13; a minimum
-// at either end is a failure (no nonlocal term, or A unconstrained). Without errors (some var(r)
+// at either end is a failure (no nonlocal term, or A unconstrained), and so is a Laplacian not
+// resolved: |lap g| > 2 stderr(lap g) on no more cells than noise alone gives (4.55 % + 3
+// binomial sigma; A and its value then come back, converged false). Without errors (some var(r)
 // not finite or 0) every var(r) is taken as 1.
+// Known limit: the errors of mu enter x through |mu - mu_s| and y through g_loc, correlated, and
+// var(r) leaves that covariance out (above), so the fit is biased by them: on the synthetic field
+// of the tests (A = 0.8, |mu - mu_s| ~ 0.1) by +0.8 (+3.4) standard errors at mu errors of 0.001
+// (0.003); at the DEM's per-cell errors (g 20 %, mu 0.05) 93 of 100 fits fail and the rest give
+// A = 2.6-2.8. A from DEM cells with errors of that size is not a measurement.
 // Error of A (statistical): a parametric bootstrap, the input errors carried through the whole fit:
 // `bootstrap` (100) redraws of every cell's gammadot, mu and p from N(value, stderr^2),
 // independently, each refitted; the standard deviation of their A (and A^2). It keeps what a
@@ -91,6 +98,7 @@ struct NonlocalFit {
   std::size_t centres = 0;       // flowing cells offered
   std::size_t cells_used = 0;    // uncapped cells with a Laplacian: the fit
   std::size_t cells_capped = 0;  // with a Laplacian, xi capped
+  std::size_t laplacian_resolved = 0;  // with |lap g| > 2 stderr(lap g) (noise alone: 4.55 %)
   double chi2 = std::numeric_limits<double>::quiet_NaN();
   std::size_t dof = 0;
   bool weighted = false, converged = false;

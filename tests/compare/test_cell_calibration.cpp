@@ -232,12 +232,17 @@ FluidityCells nonlocal_cells() {
 // estimator would have: nonlocal_fit.hpp) but A still resolved.
 constexpr double kRelativeNoise = 0.01;
 
-FluidityCells noisy(FluidityCells f, unsigned seed) {
+// Also mu and p with these absolute and relative errors (they enter g, g_loc and xi).
+FluidityCells noisy(FluidityCells f, unsigned seed, double mu_noise = 0, double p_noise = 0) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> z(0, 1);
   for (std::size_t k = 0; k < f.gammadot.size(); ++k) {
     f.gammadot_se[k] = kRelativeNoise * f.gammadot[k] + 1e-6;
     f.gammadot[k] += f.gammadot_se[k] * z(rng);
+    f.mu_se[k] = mu_noise;
+    f.mu[k] += mu_noise * z(rng);
+    f.P_se[k] = p_noise * f.P[k];
+    f.P[k] += f.P_se[k] * z(rng);
   }
   return f;
 }
@@ -246,7 +251,7 @@ FluidityCells noisy(FluidityCells f, unsigned seed) {
 // at 1e-13 in ln A^2), with capped cells present and left out of the fit.
 TEST(NonlocalFit, RecoversAFromAnExactFluidityField) {
   FluidityCells f = nonlocal_cells();
-  f.gammadot_se.assign(f.gammadot.size(), 1e-3);  // weights, no noise
+  f.gammadot_se.assign(f.gammadot.size(), 1e-5);  // weights, no noise
   const NonlocalFit r = fit_nonlocal_amplitude({f}, kNonlocalMuS, kB, kXiMax);
   ASSERT_TRUE(r.converged) << r.message;
   EXPECT_NEAR(r.A.value, kA, 1e-9 * kA);
@@ -258,6 +263,21 @@ TEST(NonlocalFit, RecoversAFromAnExactFluidityField) {
   // A wrong mu_s does not give A back (here no fit at all: chi2 is least at an end): the test can tell.
   const NonlocalFit wrong = fit_nonlocal_amplitude({f}, kNonlocalMuS + 0.02, kB, kXiMax);
   EXPECT_FALSE(wrong.converged && std::abs(wrong.A.value - kA) < 0.01) << wrong.A.value;
+}
+
+// A fluidity that is noise about a constant has no resolved Laplacian: the fit says so instead of
+// returning the A that fits the noise best.
+TEST(NonlocalFit, RefusesAnUnresolvedLaplacian) {
+  FluidityCells f = nonlocal_cells();
+  std::mt19937 rng(4);
+  std::normal_distribution<double> z(0, 1);
+  for (std::size_t k = 0; k < f.gammadot.size(); ++k) {
+    f.gammadot_se[k] = 0.05 * f.mu[k];
+    f.gammadot[k] = f.mu[k] * (1 + 0.05 * z(rng));  // g = 1 +- 0.05
+  }
+  const NonlocalFit r = fit_nonlocal_amplitude({f}, kNonlocalMuS, kB, kXiMax, 0);
+  EXPECT_FALSE(r.converged);
+  EXPECT_LT(r.laplacian_resolved, 784u / 10);
 }
 
 // With noise: within 3 standard errors for one draw; over 200 draws the pulls (A - A_true) /
@@ -287,6 +307,29 @@ TEST(NonlocalFit, RecoversAWithHonestErrorsFromANoisyField) {
   const double mean = sum / kDraws, sd = std::sqrt(sum2 / kDraws - mean * mean);
   EXPECT_NEAR(mean, 0.0, 0.21);
   EXPECT_NEAR(sd, 1.0, 0.15);
+}
+
+// Errors of p (1 %) as well: they move g_loc, which only the bootstrap carries (nonlocal_fit.hpp).
+// 100 draws with 40 redraws each: the pulls' mean within 0.3 and sd within 0.21 of 1 (3 sigma for
+// 100 pulls). Errors of mu are not in this test because the fit is biased by them (the known
+// limit, nonlocal_fit.hpp): with mu errors of 0.001 (0.003) on this field the pulls' mean is +0.8
+// (+3.4); at the DEM's per-cell errors (g 20 %, mu 0.05) 93 of 100 fits fail and the others give
+// A = 2.6-2.8 for the true 0.8.
+TEST(NonlocalFit, HonestErrorsWithNoisyPressure) {
+  const FluidityCells exact = nonlocal_cells();
+  constexpr int kDraws = 100;
+  double sum = 0, sum2 = 0;
+  for (int d = 0; d < kDraws; ++d) {
+    const NonlocalFit r =
+        fit_nonlocal_amplitude({noisy(exact, 900 + static_cast<unsigned>(d), 0.0, 0.01)}, kNonlocalMuS, kB, kXiMax, 40);
+    ASSERT_TRUE(r.converged) << r.message;
+    const double pull = (r.A.value - kA) / r.A.error;
+    sum += pull;
+    sum2 += pull * pull;
+  }
+  const double mean = sum / kDraws, sd = std::sqrt(sum2 / kDraws - mean * mean);
+  EXPECT_NEAR(mean, 0.0, 0.3);
+  EXPECT_NEAR(sd, 1.0, 0.21);
 }
 
 // From a mu(I) fit: the error of A grows by the part mu_s's error contributes (b fixed here, so
