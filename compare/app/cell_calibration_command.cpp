@@ -12,7 +12,8 @@ namespace siloapp {
 void add_cell_calibration_options(CLI::App* calibrate_cmd, CellCalibrationArgs& a) {
   a.significance = calibrate_cmd
       ->add_option("--min-shear-significance", a.min_shear_significance,
-                   "with --model: flowing cells have gammadot above this many standard errors")
+                   "with --model: flowing cells have gammadot above this many standard errors (and "
+                   "--min-I applies only when given)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   a.min_I = calibrate_cmd->get_option("--min-I");

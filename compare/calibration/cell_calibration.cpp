@@ -211,7 +211,7 @@ nlohmann::json cell_calibration_json(const CellCalibration& r) {
         {"chi2_per_dof", num(n.dof ? n.chi2 / static_cast<double>(n.dof) : std::nan(""))},
         {"weighted", n.weighted},
         {"converged", n.converged},
-        {"chi2_evaluations", n.iterations},
+        {"chi2_evaluations", n.chi2_evaluations},
         {"bootstrap", n.bootstrap},
         {"bootstrap_failed", n.bootstrap_failed},
         {"message", n.message}};

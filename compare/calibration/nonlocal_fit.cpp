@@ -213,7 +213,7 @@ NonlocalFit fit_nonlocal_amplitude(const std::vector<FluidityCells>& sets, doubl
     // var(lap g) is var(r)'s s^2 coefficient (d r / d g_m = alpha_m + beta_m s, beta the Laplacian's).
     if (std::abs(c.lap) > 2 * std::sqrt(c.var.c2)) ++r.laplacian_resolved;
   }
-  const double A2 = minimise_chi2(cs, xi_max, r.weighted, r.chi2, r.iterations, r.message);
+  const double A2 = minimise_chi2(cs, xi_max, r.weighted, r.chi2, r.chi2_evaluations, r.message);
   if (!std::isfinite(A2)) return r;
   r.converged = true;
   r.dof = n - 1;

@@ -102,7 +102,7 @@ struct NonlocalFit {
   double chi2 = std::numeric_limits<double>::quiet_NaN();
   std::size_t dof = 0;
   bool weighted = false, converged = false;
-  std::size_t iterations = 0;    // chi2 evaluations of the fit
+  std::size_t chi2_evaluations = 0;  // of the fit
   std::size_t bootstrap = 0, bootstrap_failed = 0;  // redraws made, and failed
   std::string message;           // why it failed (converged false), or a warning
   std::vector<NonlocalCell> cells;  // every centre with a Laplacian
