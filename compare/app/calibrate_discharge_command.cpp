@@ -22,6 +22,7 @@
 #include <toml++/toml.h>
 
 #include "compare/calibration/discharge_calibration.hpp"
+#include "compare/calibration/verdict.hpp"
 #include "compare/case/case_file.hpp"
 #include "compare/io/atomic_file.hpp"
 #include "continuum/continuum_run.hpp"
@@ -239,6 +240,13 @@ int cmd_calibrate_discharge(const DischargeArgs& a, const Session& s) {
   if (s.rank == 0) {
     silo::write_file_atomically(out / "discharge.json", silo::discharge_calibration_json(r, o, points).dump(1) + "\n");
     if (!r.value.empty()) silo::write_file_atomically(out / "rheology.toml", silo::discharge_rheology_toml(r, o, points));
+    // The verdict over every model run of DIR, this calibration included.
+    std::vector<fs::path> dirs;
+    for (const auto& p : points) dirs.push_back(p.dir);
+    const auto v = silo::write_verdict(dir, dirs);
+    std::cout << "verdict (" << (dir / "compare" / "summary.json").string() << "), ranked by chi2 per term:";
+    for (const auto& label : v["ranking"]) std::cout << "\n  " << label.get<std::string>();
+    std::cout << "\n";
     std::cout << "calibrate " << o.model << " (discharge, " << r.n_residuals << " residuals): ";
     for (std::size_t j = 0; j < r.value.size(); ++j)
       std::cout << (j ? ", " : "") << r.free[j].key << " " << r.value[j] << " +- " << r.error[j];

@@ -532,11 +532,12 @@ DischargeCalibrationResult Calibration::run() {
     build_slots(start[0]);
     build_errors(start[0]);
     r_.n_residuals = slots_.size();
+    r_.start = evaluation(start[0], o_.search_cell_size);
     if (slots_.size() < np) {
       r_.status = "too_few_residuals";
       r_.message = "cannot fit " + std::to_string(np) + " free parameter(s) to " + std::to_string(slots_.size()) +
                    " residual(s) (points x targets); free fewer (--free) or add targets (--targets) or points";
-      r_.search = evaluation(start[0], o_.search_cell_size);
+      r_.search = r_.start;
       return r_;
     }
     r_.dof = slots_.size() - np;
@@ -814,11 +815,23 @@ DischargeCalibrationResult calibrate_discharge(const std::vector<DischargePoint>
 
 namespace {
 
-nlohmann::json evaluation_json(const DischargeEvaluation& e, std::size_t np) {
+// Every observable of every point's solve (what the verdict tabulates), beside the residuals.
+nlohmann::json evaluation_json(const DischargeEvaluation& e, std::size_t np, const std::vector<DischargePoint>& points) {
   nlohmann::json j = {{"cell_size", e.cell_size > 0 ? nlohmann::json(e.cell_size) : nlohmann::json("each point's")},
                       {"chi2", e.chi2}};
   const std::size_t n = e.residuals.size();
   j["chi2_per_dof"] = n > np ? number_or_null(e.chi2 / static_cast<double>(n - np)) : nlohmann::json(nullptr);
+  j["points"] = nlohmann::json::array();
+  for (std::size_t i = 0; i < e.solutions.size() && i < points.size(); ++i) {
+    nlohmann::json pj = {{"point", points[i].name},
+                         {"dir", points[i].dir.string()},
+                         {"orifice", points[i].c.silo.orifice},
+                         {"fill_height", points[i].c.silo.fill_height},
+                         {"iterations", e.solutions[i].iterations}};
+    for (const auto& [k, v] : e.solutions[i].value) pj["value"][k] = number_or_null(v);
+    for (const auto& [k, v] : e.solutions[i].grid_error) pj["grid_error"][k] = number_or_null(v);
+    j["points"].push_back(pj);
+  }
   j["residuals"] = nlohmann::json::array();
   for (const auto& r : e.residuals)
     j["residuals"].push_back({{"point", r.point},
@@ -879,8 +892,9 @@ nlohmann::json discharge_calibration_json(const DischargeCalibrationResult& r, c
   j["iterations"] = r.iterations;
   j["converged"] = r.converged;
   j["gsl_reason"] = r.gsl_reason;
-  j["search"] = evaluation_json(r.search, np);
-  j["final"] = evaluation_json(r.final_grid, np);
+  j["start"] = evaluation_json(r.start, np, points);
+  j["search"] = evaluation_json(r.search, np, points);
+  j["final"] = evaluation_json(r.final_grid, np, points);
   j["final_resolved_on_case_grid"] = r.final_resolved;
   j["solves_made"] = r.solves_made;
   j["solves_cached"] = r.solves_cached;

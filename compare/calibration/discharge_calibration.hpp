@@ -135,6 +135,7 @@ struct DischargeCalibrationResult {
   int iterations = 0;
   bool converged = false;
   std::string gsl_reason;
+  DischargeEvaluation start;               // at the starting parameters (the cell calibration's when it started from it)
   DischargeEvaluation search, final_grid;  // final_grid: on the cases' grid (== search when the same)
   bool final_resolved = false;             // the final parameters were solved again on the case grid
   struct SolveRecord {
