@@ -25,6 +25,7 @@
 #include "compare/calibration/verdict.hpp"
 #include "compare/case/case_file.hpp"
 #include "compare/io/atomic_file.hpp"
+#include "compare/io/json_file.hpp"
 #include "continuum/continuum_run.hpp"
 
 namespace siloapp {
@@ -146,6 +147,16 @@ double value_in_block(const fs::path& file, const std::string& key) {
   return std::nan("");
 }
 
+// Whether a cell calibration succeeded (its calibration.json "ok"; files before it had none).
+bool cell_calibration_ok(const fs::path& json) {
+  try {
+    const auto j = silo::read_json_file(json);
+    return j.value("ok", true);
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 // DIR itself (a result directory with dem/summary.json) or the points of a sweep directory.
 std::vector<fs::path> discharge_point_dirs(const fs::path& dir) {
   if (fs::exists(dir / "sweep.json")) return sweep_point_dirs(dir);
@@ -194,10 +205,13 @@ int cmd_calibrate_discharge(const DischargeArgs& a, const Session& s) {
     if (!fs::exists(start_file)) throw silo::CaseError(start_file.string(), "--start", "no such file");
     o.start_source = "the file " + start_file.string();
   } else if (const fs::path cells = dir / "calibration" / o.model / "cells" / "rheology.toml";
-             a.start == "cells" && fs::exists(cells)) {
+             a.start == "cells" && fs::exists(cells) && cell_calibration_ok(cells.parent_path() / "calibration.json")) {
     start_file = cells;
     o.start_source = "the cell calibration " + cells.string();
   } else {
+    if (a.start == "cells" && fs::exists(cells) && s.rank == 0)
+      std::cerr << "calibrate: the cell calibration of " << o.model << " failed (" << cells.parent_path().string()
+                << "/calibration.json); starting from the case's values\n";
     o.start_source = "the case's [rheology] (" + points.front().name + ")";
   }
   const bool from_cells = !start_file.empty();
@@ -227,6 +241,17 @@ int cmd_calibrate_discharge(const DischargeArgs& a, const Session& s) {
       f.start = moved;
     }
     o.free.push_back(f);
+  }
+  // The start file's other rheology keys hold in every solve (a cell calibration is a whole
+  // rheology: its I0 belongs with its mu_s and mu_2).
+  if (!start_file.empty()) {
+    const toml::table t = toml::parse_file(start_file.string());
+    if (const auto* r = t["rheology"].as_table())
+      for (const auto& [k, v] : *r) {
+        const std::string key = "rheology." + std::string(k.str());
+        if (std::find(free.begin(), free.end(), key) == free.end() && v.is_number())
+          o.fixed[key] = v.value<double>().value_or(std::nan(""));
+      }
   }
   for (const auto& [key, b] : bounds)
     if (std::find(free.begin(), free.end(), key) == free.end())

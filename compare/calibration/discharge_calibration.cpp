@@ -194,7 +194,7 @@ std::vector<std::vector<PointSolution>> Calibration::solve_sets(const std::vecto
     std::vector<Case> cases;
     try {
       for (const auto& pt : points_) {
-        Case c = calibration_case(pt, o_.model, o_.free, sets[s], cell_size);
+        Case c = calibration_case(pt, o_.model, o_.free, sets[s], cell_size, o_.fixed);
         c.continuum.grid_error = grid_error;
         cases.push_back(std::move(c));
       }
@@ -782,8 +782,9 @@ std::optional<std::pair<double, double>> default_bounds(const std::string& key) 
 }
 
 Case calibration_case(const DischargePoint& point, const std::string& model, const std::vector<FreeParameter>& free,
-                      const std::vector<double>& p, double cell_size) {
+                      const std::vector<double>& p, double cell_size, const std::map<std::string, double>& fixed) {
   std::vector<std::string> overrides = {"rheology.model=\"" + model + "\""};
+  for (const auto& [k, v] : fixed) overrides.push_back(k + "=" + format_number(v));
   for (std::size_t j = 0; j < free.size(); ++j) overrides.push_back(free[j].key + "=" + format_number(p[j]));
   if (cell_size > 0) overrides.push_back("continuum.cell_size=" + format_number(cell_size));
   return parse_case(case_to_toml(point.c), point.name, overrides);
@@ -858,6 +859,8 @@ nlohmann::json discharge_calibration_json(const DischargeCalibrationResult& r, c
   j["status"] = r.status;
   j["message"] = r.message;
   j["start_from"] = o.start_source;
+  j["fixed"] = nlohmann::json::object();  // keys of the start file held in every solve
+  for (const auto& [k, v] : o.fixed) j["fixed"][k] = v;
   j["points"] = nlohmann::json::array();
   for (const auto& p : points) j["points"].push_back(p.dir.string());
   j["parameters"] = nlohmann::json::array();
@@ -912,7 +915,7 @@ nlohmann::json discharge_calibration_json(const DischargeCalibrationResult& r, c
 
 std::string discharge_rheology_toml(const DischargeCalibrationResult& r, const DischargeCalibrationOptions& o,
                                     const std::vector<DischargePoint>& points) {
-  const Case c = calibration_case(points.front(), o.model, r.free, r.value, 0);
+  const Case c = calibration_case(points.front(), o.model, r.free, r.value, 0, o.fixed);
   const nlohmann::json cj = case_to_json(c);
   std::ostringstream t;
   t << "# Discharge calibration of the " << o.model << " model (siloflow calibrate --target discharge): "

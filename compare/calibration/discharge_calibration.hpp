@@ -99,7 +99,7 @@ struct DischargeCalibrationOptions {
   std::string model;                              // rheology.model of every solve
   std::vector<std::string> targets = {"m_f"};
   std::vector<FreeParameter> free;                // with bounds; start NaN = from `start`
-  std::map<std::string, double> start;            // starting values of the free keys (else the case's)
+  std::map<std::string, double> fixed;            // other keys set in every solve (the start file's: a cell calibration)
   std::string start_source = "the case's [rheology]";
   double search_cell_size = 0;                    // 0 = each point's continuum.cell_size
   int max_iterations = 20;
@@ -160,7 +160,7 @@ DischargeCalibrationResult calibrate_discharge(const std::vector<DischargePoint>
 // The case of `point` as a solve uses it: the model, the parameters p of `free`, and the cell
 // size (0 = the point's); throws CaseError when the values are outside the model's domain.
 Case calibration_case(const DischargePoint& point, const std::string& model, const std::vector<FreeParameter>& free,
-                      const std::vector<double>& p, double cell_size);
+                      const std::vector<double>& p, double cell_size, const std::map<std::string, double>& fixed = {});
 
 // The stable cache key of a solve: 16 hex digits of the FNV-1a hash of the case as run (TOML
 // text) and whether the 2h solve is made.

@@ -32,6 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import calibration_figure as calibration_figure_module  # noqa: E402
 import figures as single_figures  # noqa: E402
 import group_figures  # noqa: E402
+import verdict_figures  # noqa: E402
 import sweep_figures  # noqa: E402
 from plotkit import Figure  # noqa: E402
 from siloflow_io import (ALL_SIDES, CALIBRATED, COMPARED, SIDE_LABEL, SIDES, NotAResultDir, Result,  # noqa: E402
@@ -341,10 +342,75 @@ def result_body(res: Result, figdir: Path, notes: list[str], heading_level: int 
            ([f"<{h}>Compared numbers: DEM against the continuum with the DEM-calibrated mu(I)</{h}>", cal]
             if cal is not None else []) + \
            result_calibration_section(res, figdir, notes, h) + \
+           verdict_section(res.compare, figdir, notes, h) + \
            [f"<{h}>Runs</{h}>", side_details(res),
             f"<{h}>Case as run</{h}>", f"<p class='small'>{esc(res.dir / 'case.toml')}</p>", case,
             f"<{h}>Figures</{h}>"] + [embed(f) for f in figs] + \
            [f"<p class='no'>{esc(s)}</p>" for s in skipped]
+
+
+# ---- the verdict: every continuum run against the DEM, ranked ------------------------------------
+
+VERDICT_QUANTITIES = (("mass_flow_rate", "m_f"), ("y_t_axis", "y_t0"), ("sigma_yy_at_y_t_axis", "sigma_yy(y_t0)"),
+                      ("sigma_yy_base_mean", "sigma_yy base"))
+VERDICT_FITS = (("C_prime", "C'"), ("k", "k"), ("K_base", "K_base"), ("K_transition", "K_t"))
+
+
+def _goal_cell(v) -> str:
+    return agree_cell(v if isinstance(v, bool) else None)
+
+
+def _q_cells(q: dict | None) -> list[str]:
+    dv, de = value_err(q, "dem")
+    cv, _ = value_err(q, "continuum")
+    ce = ((q or {}).get("continuum") or {}).get("discretisation_error")
+    return [fmt_pm(dv, de), fmt_pm(cv, ce if isinstance(ce, (int, float)) else float("nan")),
+            fmt_num(num((q or {}).get("ratio"))), agree_cell((q or {}).get("agree"))]
+
+
+def verdict_section(compare: dict | None, figdir: Path, notes: list[str], h: str = "h2") -> list[str]:
+    """The verdict siloflow wrote into compare/summary.json: the ranking, the fits and every point
+    of every run (nothing is computed here)."""
+    v = compare.get("verdict") if isinstance(compare, dict) else None
+    if not isinstance(v, dict) or not v.get("runs"):
+        return []
+    runs = {r.get("label"): r for r in v["runs"]}
+    out = [f"<{h}>Verdict: which model reproduces the DEM</{h}>",
+           f"<p class='small'>{esc(v.get('criterion', ''))}. {esc(v.get('chi2_definition', ''))}. "
+           f"Goal: {esc(v.get('goal_definition', ''))}.</p>"]
+    rows = []
+    for k, label in enumerate(v.get("ranking", []), 1):
+        r = runs.get(label, {})
+        goal = r.get("goal", {})
+        rows.append([str(k), label, rheology_text(r.get("parameters")), fmt_num(num(r.get("chi2_per_term"))),
+                     str(r.get("chi2_terms", "")), fmt_num(num(r.get("chi2_mass_flow_rate"))),
+                     f"{r.get('agreeing', 0)} / {r.get('compared', 0)}",
+                     _goal_cell(goal.get("m_f_within_3_percent")), _goal_cell(goal.get("y_t0_within_2_d")),
+                     _goal_cell(goal.get("K_within_15_percent"))])
+    out.append(table(["rank", "run", "parameters", "chi2 / term", "terms", "chi2 of m_f", "agreeing",
+                      "m_f within 3 %", "y_t0 within 2 d", "K within 15 %"], rows, left=3))
+    frows = []
+    for label in v.get("ranking", []):
+        r = runs.get(label, {})
+        for key, name in VERDICT_FITS:
+            q = (r.get("fits") or {}).get(key)
+            if isinstance(q, dict):
+                frows.append([label, name] + _q_cells(q))
+    if frows:
+        out += ["<p>Fitted C' and k (Beverloo) and K (Janssen) of each run beside the DEM's:</p>",
+                table(["run", "quantity", "DEM", "continuum", "ratio", "agree"], frows, left=2)]
+    prows = []
+    for label in v.get("ranking", []):
+        for p in runs.get(label, {}).get("points", []):
+            for key, name in VERDICT_QUANTITIES:
+                prows.append([label, p.get("point", ""), name] + _q_cells(p.get(key)))
+    out += ["<details><summary>Every point of every run</summary>",
+            table(["run", "point", "quantity", "DEM", "continuum (± discretisation error)", "ratio", "agree"],
+                  prows, left=3), "</details>"]
+    figs, skipped = verdict_figures.verdict_figure(v, figdir)
+    notes.extend(skipped)
+    out += [embed(f) for f in figs]
+    return out
 
 
 # ---- provenance: which code made each result, and this report --------------------------------------
@@ -679,6 +745,7 @@ def sweep_report(path: Path) -> Path:
     if cal is not None:
         body += ["<h2>Compared numbers (sweep): DEM against the continuum with the DEM-calibrated mu(I)</h2>", cal]
     body += calibration_section(sw, notes)
+    body += verdict_section(sw.compare, path / "figures", notes)
     body += (group_tables(sw, notes, path) if sw.varied_keys else ["<h2>Fits</h2>", fits_tables(sw.fits, path)])
     body += ["<h2>Points</h2>", points_table(sw), "<h2>Sweep figures</h2>"] + figure_html
     rep = representative(sw)

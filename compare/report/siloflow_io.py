@@ -36,8 +36,9 @@ SIDE_LABEL = {"dem": "DEM", "continuum": "continuum", CALIBRATED: "continuum (DE
 SIDE_SHORT = {"dem": "DEM", "continuum": "continuum", CALIBRATED: "calibrated continuum"}
 # Keys of a compare/summary.json that are not compared quantities of its top level: the
 # calibrated comparison (a whole comparison of its own), the rheology note and the outlet
-# integrals with their flux decomposition (a table of their own, report.outlet_table).
-NOT_COMPARED = ("calibrated", "rheology", "outlet")
+# integrals with their flux decomposition (a table of their own, report.outlet_table), and the
+# verdict over every model run (report.verdict_section).
+NOT_COMPARED = ("calibrated", "rheology", "outlet", "verdict")
 COMPARED = ("mass_flow_rate", "y_t_axis", "sigma_yy_base_mean", "sigma_yy_at_y_t_axis")
 SWEEP_COMPARED = ("C_prime", "k", "K_base", "K_transition")
 

@@ -435,3 +435,29 @@ if __name__ == "__main__":  # build a synthetic result and sweep for looking at 
     make_sweep_dir(root / "sweep_calibrated", calibrated=True)
     make_varied_sweep_dir(root / "sweep_varied")
     print(root)
+
+
+def verdict(points=((9.0, 250.0), (14.0, 250.0))):
+    """A verdict as siloflow writes it into compare/summary.json (compare/calibration/verdict.hpp):
+    two runs, the discharge-calibrated one ranked first."""
+    def q(d, c, de=0.5, ce=0.4):
+        comb = (de ** 2 + ce ** 2) ** 0.5
+        return {"dem": {"value": d, "stderr": de}, "continuum": {"value": c, "stderr": None,
+                                                                  "discretisation_error": ce},
+                "ratio": c / d, "difference": c - d, "combined_error": comb, "agree": abs(c - d) <= 2 * comb}
+
+    def run(label, kind, scale, chi2):
+        pts = [{"point": f"H{H:g}_D{D:g}", "orifice": D, "fill_height": H,
+                "mass_flow_rate": q(1.4 * D ** 1.5, scale * 1.4 * D ** 1.5), "y_t_axis": q(20.0, 23.0),
+                "sigma_yy_at_y_t_axis": q(30.0, 15.0), "sigma_yy_base_mean": q(80.0, 45.0)} for D, H in points]
+        return {"label": label, "model": "nonlocal", "kind": kind, "parameters": {"rheology.mu_2": 0.7},
+                "source": "synthetic", "points": pts, "fits": {"C_prime": q(1.41, 1.55, 0.02, 0.01)},
+                "chi2": chi2, "chi2_terms": 8, "chi2_per_term": chi2 / 8, "chi2_mass_flow_rate": chi2 / 2,
+                "agreeing": 3, "compared": 8,
+                "goal": {"m_f_within_3_percent": scale < 1.03, "y_t0_within_2_d": False,
+                         "K_within_15_percent": None}}
+    runs = [run("nonlocal (case parameters)", "case", 1.2, 400.0),
+            run("nonlocal (discharge-calibrated)", "discharge", 1.01, 90.0)]
+    return {"criterion": "synthetic criterion", "goal_definition": "synthetic goal",
+            "chi2_definition": "synthetic chi2", "runs": runs,
+            "ranking": ["nonlocal (discharge-calibrated)", "nonlocal (case parameters)"]}

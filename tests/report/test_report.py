@@ -83,6 +83,10 @@ def setUpModule():
     syn.make_result_dir(TMP / "full_calibrated", H=70.0)  # `siloflow calibrate` run on it
     syn.write_calibration(TMP / "full_calibrated")
     syn.make_result_dir(TMP / "dem_only", H=50.0, sides=("dem",), compare=False)
+    syn.make_result_dir(TMP / "full_verdict", H=70.0)
+    cmp = json.loads((TMP / "full_verdict" / "compare" / "summary.json").read_text())
+    cmp["verdict"] = syn.verdict()
+    (TMP / "full_verdict" / "compare" / "summary.json").write_text(json.dumps(cmp))
     syn.make_result_dir(TMP / "corrupt", H=50.0)
     for side in ("dem", "continuum"):
         (TMP / "corrupt" / side / "fields.h5").write_bytes(b"this is not an HDF5 file")
@@ -103,6 +107,7 @@ def setUpModule():
         "sweep_figures": ("sweep_figures.py", TMP / "janssen_only", "--out", TMP / "sweep_figs_out"),
         "report_full": ("report.py", TMP / "full"),
         "report_full_calibrated": ("report.py", TMP / "full_calibrated"),
+        "report_full_verdict": ("report.py", TMP / "full_verdict"),
         "report_dem_only": ("report.py", TMP / "dem_only"),
         "report_corrupt": ("report.py", TMP / "corrupt"),
     }
@@ -316,6 +321,21 @@ class Checks(unittest.TestCase):
         self.assertIn("points/H100_D12_tangential_damping_ratio_3_wall_tangential_damping_ratio_10", html)
         self.assertRegex(html, r"<th[^>]*>contact.wall_tangential_damping_ratio</th>", "points table varied column")
         self.assert_no_temporaries(d)
+
+    def test_verdict_is_shown_ranked_with_its_figure(self):
+        # The verdict siloflow wrote: the ranking in its order, the goal cells, every point of every
+        # run, and the m_f figure drawn from it; the result without a verdict shows none.
+        self.ok("report_full_verdict")
+        html = self.html(TMP / "full_verdict")
+        self.assertIn("Verdict: which model reproduces the DEM", html)
+        first = html.index("nonlocal (discharge-calibrated)")
+        self.assertLess(first, html.index("nonlocal (case parameters)"), "ranked order")
+        self.assertIn("synthetic goal", html)
+        self.assertIn("Every point of every run", html)
+        self.assertTrue((TMP / "full_verdict" / "figures" / "verdict_mass_flow_rate.png").exists())
+        self.assertNotIn("Verdict", self.html(TMP / "full"))
+        # The verdict is not a compared quantity of the top-level table.
+        self.assertNotIn("verdict /", html)
 
     def test_continuum_only_sweep_reports_no_missing_dem(self):
         # sweep.dem = false: no DEM by design, so no DEM columns, no "DEM ... missing" note, and the

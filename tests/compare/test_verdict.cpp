@@ -1,0 +1,71 @@
+// The verdict (compare/calibration/verdict.hpp) against numbers computed by hand: two points, two
+// runs, every per-point quantity's agreement, chi2, the goal and the ranking.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "compare/calibration/verdict.hpp"
+
+namespace fs = std::filesystem;
+using namespace silo;
+
+namespace {
+
+fs::path point(const fs::path& root, double D, double m_f, double m_f_err, double y_t) {
+  const fs::path p = root / (D < 10 ? "D9" : "D14");  // the two orifices of the test
+  fs::create_directories(p / "dem");
+  std::ofstream(p / "case.toml") << "[silo]\nwidth = 40.0\nfill_height = 250.0\norifice = " << D << "\n";
+  nlohmann::json dem = {{"mass_flow_rate", m_f}, {"mass_flow_rate_stderr", m_f_err}, {"y_t_axis", y_t},
+                        {"y_t_axis_stderr", 0.5}, {"sigma_yy_at_y_t_axis", nullptr},
+                        {"sigma_yy_base_mean", nullptr}, {"phi0", 0.84}, {"phi_bulk", 0.82}};
+  std::ofstream(p / "dem" / "summary.json") << dem.dump();
+  return p;
+}
+
+nlohmann::json cont(double m_f, double m_f_err, double y_t, double y_t_err) {
+  nlohmann::json s = {{"mass_flow_rate", m_f}, {"y_t_axis", y_t}, {"bulk_density", 0.82}};
+  s["grid_error"]["quantities"]["mass_flow_rate"]["error"] = m_f_err;
+  s["grid_error"]["quantities"]["y_t_axis"]["error"] = y_t_err;
+  return s;
+}
+
+}  // namespace
+
+TEST(Verdict, MatchesHandComputedAgreementChi2GoalAndRanking) {
+  const fs::path root = fs::temp_directory_path() / "siloflow_verdict_test";
+  fs::remove_all(root);
+  const std::vector<fs::path> pts = {point(root, 9, 27.0, 0.3, 19.0), point(root, 14, 56.0, 0.4, 22.0)};
+  VerdictRun far{"far", "mu_of_I", "case", nlohmann::json::object(), "test",
+                 {cont(31.0, 0.4, 25.0, 1.2), cont(64.0, 0.3, 26.0, 0.5)}};
+  VerdictRun near{"near", "nonlocal", "discharge", nlohmann::json::object(), "test",
+                  {cont(27.5, 0.4, 20.0, 1.2), cont(56.9, 0.3, 23.0, 0.5)}};
+  const auto v = verdict_json(pts, {far, near});
+  ASSERT_EQ(v["runs"].size(), 2u);
+  const auto& f = v["runs"][0];
+  // D = 9, m_f: combined error sqrt(0.3^2 + 0.4^2) = 0.5, difference 4 -> z = 8, no agreement.
+  EXPECT_DOUBLE_EQ(f["points"][0]["mass_flow_rate"]["combined_error"].get<double>(), 0.5);
+  EXPECT_FALSE(f["points"][0]["mass_flow_rate"]["agree"].get<bool>());
+  // chi2 of far: m_f (4/0.5)^2 + (8/0.5)^2 = 64 + 256; y_t (6/1.3)^2 + (4/sqrt(0.5))^2 = 21.30 + 32.
+  const double yt9 = 6 / std::hypot(0.5, 1.2), yt14 = 4 / std::hypot(0.5, 0.5);
+  EXPECT_NEAR(f["chi2_mass_flow_rate"].get<double>(), 64 + 256, 1e-9);
+  EXPECT_NEAR(f["chi2"].get<double>(), 64 + 256 + yt9 * yt9 + yt14 * yt14, 1e-9);
+  EXPECT_EQ(f["chi2_terms"].get<int>(), 4);  // the stresses have no DEM value
+  EXPECT_FALSE(f["goal"]["m_f_within_3_percent"].get<bool>());
+  EXPECT_FALSE(f["goal"]["y_t0_within_2_d"].get<bool>());
+  const auto& n = v["runs"][1];
+  // near: m_f within 3 % at both (0.5 / 27 = 1.9 %, 0.9 / 56 = 1.6 %), y_t within 2 d (1 and 1).
+  EXPECT_TRUE(n["goal"]["m_f_within_3_percent"].get<bool>());
+  EXPECT_TRUE(n["goal"]["y_t0_within_2_d"].get<bool>());
+  // D = 9, m_f: |0.5| <= 2 x 0.5: agrees; D = 14: |0.9| <= 2 x 0.5: agrees.
+  EXPECT_TRUE(n["points"][0]["mass_flow_rate"]["agree"].get<bool>());
+  EXPECT_TRUE(n["points"][1]["mass_flow_rate"]["agree"].get<bool>());
+  EXPECT_EQ(n["agreeing"].get<int>(), 4);
+  ASSERT_EQ(v["ranking"].size(), 2u);
+  EXPECT_EQ(v["ranking"][0], "near");
+  EXPECT_EQ(v["ranking"][1], "far");
+  // Two orifices only: no Beverloo fit (needs 3), said by a warning, not a crash.
+  EXPECT_TRUE(v.contains("warnings"));
+  fs::remove_all(root);
+}
