@@ -207,7 +207,14 @@ std::vector<std::vector<PointSolution>> Calibration::solve_sets(const std::vecto
       const std::string key = solve_cache_key(cases[i], grid_error);
       keys[s].push_back(key);
       DischargeCalibrationResult::SolveRecord rec{key, points_[i].name, sets[s], cases[i].continuum.cell_size};
-      if (auto it = cache_.find(key); it != cache_.end() && it->second.converged) {
+      // A solve with its 2h companion serves a plain one too: the case-grid solution is the same.
+      auto it = cache_.find(key);
+      if ((it == cache_.end() || !it->second.converged) && !grid_error) {
+        Case with_2h = cases[i];
+        with_2h.continuum.grid_error = true;
+        it = cache_.find(solve_cache_key(with_2h, true));
+      }
+      if (it != cache_.end() && it->second.converged) {
         out[s][i] = it->second;
         rec.cached = true;
         rec.converged = true;
