@@ -157,6 +157,16 @@ std::vector<fs::path> discharge_point_dirs(const fs::path& dir) {
 }  // namespace
 
 int cmd_calibrate_discharge(const DischargeArgs& a, const Session& s) {
+  std::unique_ptr<silo::OutputLock> lock;
+  std::optional<silo::continuum::PetscSession> petsc;
+  return calibrate_discharge_in(a, s, [&] {
+           lock = lock_output_dir(a.dir, s);
+           petsc.emplace(s.petsc_argc, s.petsc_argv);
+         }).status;
+}
+
+DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s,
+                                        const std::function<void()>& before_solving) {
   const fs::path dir = a.dir;
   const auto points = silo::load_discharge_points(discharge_point_dirs(dir));
   silo::DischargeCalibrationOptions o;
@@ -231,8 +241,7 @@ int cmd_calibrate_discharge(const DischargeArgs& a, const Session& s) {
     if (std::find(free.begin(), free.end(), key) == free.end())
       throw silo::CaseError("command line", "--bound " + key, "is not a free parameter (--free)");
 
-  auto lock = lock_output_dir(dir, s);
-  silo::continuum::PetscSession petsc(s.petsc_argc, s.petsc_argv);
+  if (before_solving) before_solving();
   ContinuumBatchSolver solver(s, out);
   const silo::BatchSolver batch = [&](const std::vector<silo::SolveRequest>& r) { return solver(r); };
   const silo::DischargeCalibrationResult r = silo::calibrate_discharge(points, o, batch);
@@ -245,11 +254,13 @@ int cmd_calibrate_discharge(const DischargeArgs& a, const Session& s) {
     std::cout << "; chi2 " << r.final_grid.chi2 << ", " << r.solves_made << " solves made, " << r.solves_cached
               << " cached\nwrote " << (out / "discharge.json").string() << "\n";
   }
+  DischargeOutcome outcome{0, o.model, r.message, {{"rheology.model", o.model}}, out};
+  for (std::size_t j = 0; j < r.value.size(); ++j) outcome.parameters[r.free[j].key] = r.value[j];
   if (r.status != "ok") {
     if (s.rank == 0) std::cerr << "calibrate: cannot fit: " << r.message << "\n";
-    return 1;
+    outcome.status = 1;
   }
-  return 0;
+  return outcome;
 }
 
 }  // namespace siloapp

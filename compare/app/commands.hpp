@@ -3,6 +3,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -15,6 +16,13 @@
 
 namespace siloapp {
 
+// --target and --model of run and sweep --calibrated (model_calibration.hpp).
+struct CalibrationChoice {
+  std::string target, model;             // both empty: the old mu(I) cell fit into DIR/calibration/
+  const CLI::Option* min_I = nullptr;    // --calibration-min-I, given or not
+  bool legacy() const { return target.empty() && model.empty(); }
+};
+
 struct SweepArgs {
   std::string file, out;
   std::vector<std::string> overrides;  // --set, applied to every point after the sweep's own set
@@ -23,6 +31,7 @@ struct SweepArgs {
   bool dry_run = false;                // validate and list the points, run nothing, write nothing
   bool calibrated = false;             // also the DEM-calibrated continuum (or the sweep file's key)
   silo::CalibrationOptions calibration;  // its cell selection
+  CalibrationChoice choice;              // which calibration (--target, --model)
 };
 
 struct Session {
@@ -87,6 +96,19 @@ std::vector<std::filesystem::path> calibration_dirs(const std::filesystem::path&
 // Returns 0, or 1 when the calibration cannot fit (the reason on stderr); throws silo::CaseError
 // for invalid input.
 int cmd_calibrate_discharge(const DischargeArgs& a, const Session& s);
+
+// The same without the lock and the PETSc session, for commands that hold both (run and sweep
+// --calibrated): `before_solving` runs once the input is valid, before anything is written
+// (cmd_calibrate_discharge locks and starts PETSc there). `parameters` are the fitted keys with
+// rheology.model, the same on every rank; status 1 when the calibration cannot fit.
+struct DischargeOutcome {
+  int status = 0;
+  std::string model, message;
+  nlohmann::json parameters;    // {"rheology.model": M, "rheology.mu_2": 0.71, ...}
+  std::filesystem::path dir;    // DIR/calibration/<model>
+};
+DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s,
+                                        const std::function<void()>& before_solving = {});
 
 // `siloflow reanalyse DIR` (reanalyse_command.cpp): the silo analysis of a result or sweep
 // directory recomputed from its fields files. Returns the exit code; throws silo::CaseError for a

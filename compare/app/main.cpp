@@ -17,6 +17,7 @@
 
 #include "compare/app/cell_calibration_command.hpp"
 #include "compare/app/commands.hpp"
+#include "compare/app/model_calibration.hpp"
 #include "compare/calibration/calibration.hpp"
 #include "compare/case/case_file.hpp"
 #include "compare/io/json_file.hpp"
@@ -132,11 +133,15 @@ nlohmann::json run_dem(const silo::Case& c, const std::filesystem::path& dir, co
   return s;
 }
 
-nlohmann::json run_continuum(const silo::Case& c, const std::filesystem::path& dir, int rank) {
-  const auto result = silo::continuum::run(c, std::cerr);
-  silo::continuum::write_outputs(result, c, dir);
+// The continuum of `c` into DIR/SIDE/; `calibration` (the calibrated side's identity) is recorded
+// in its summary's rheology. DIR/case.toml is the case's own, written with the plain side only.
+nlohmann::json run_continuum(const silo::Case& c, const std::filesystem::path& dir, int rank,
+                             const std::string& side = "continuum", const nlohmann::json& calibration = {}) {
+  auto result = silo::continuum::run(c, std::cerr);
+  if (!calibration.is_null()) result.summary["rheology"]["calibration"] = calibration;
+  silo::continuum::write_outputs(result, c, dir, side);
   if (rank != 0) return {};
-  silo::write_file_atomically(dir / "case.toml", silo::case_to_toml(c));
+  if (side == "continuum") silo::write_file_atomically(dir / "case.toml", silo::case_to_toml(c));
   const auto& s = result.summary;
   std::cout << "continuum: mass flow rate " << json_number(s, "mass_flow_rate")
             << " rho g^1/2 d^3/2, y_t0 " << json_number(s, "y_t_axis") << " d, sigma_yy(y_t0) "
@@ -146,7 +151,7 @@ nlohmann::json run_continuum(const silo::Case& c, const std::filesystem::path& d
             << (s.value("solver", std::string("transient")) == "steady"
                     ? json_number(s, "steps") + " Picard iterations"
                     : json_number(s, "t_end") + " sqrt(d/g)")
-            << "); wrote " << (dir / "continuum").string()
+            << "); wrote " << (dir / side).string()
             << "/summary.json, fields.h5\n";
   const auto& g = s.at("grid_error");
   if (g.at("reason").is_null()) {
@@ -158,7 +163,41 @@ nlohmann::json run_continuum(const silo::Case& c, const std::filesystem::path& d
   print_warnings(s);
   // The summary as written: write_outputs adds the outlet integrals, from the coarse-graining grid
   // (compare/fields/outlet_profile.hpp), which the comparison needs.
-  return silo::read_json_file(dir / "continuum" / "summary.json");
+  return silo::read_json_file(dir / side / "summary.json");
+}
+
+// `run --calibrated` with --target/--model, after the DEM and the continuum with the case's own
+// rheology: the chosen calibration of DIR (its one point), then the continuum with its parameters
+// into DIR/continuum_calibrated/. Returns compare/summary.json's "calibrated" part (rank 0); the
+// calibration's failure is recorded there with its reason (`failed`).
+nlohmann::json run_calibrated_side(const silo::Case& c, const std::filesystem::path& dir, const nlohmann::json& dem,
+                                   const siloapp::CalibrationChoice& choice, const silo::CalibrationOptions& cells,
+                                   const siloapp::Session& session) {
+  const auto cal = siloapp::calibrate_as_chosen(dir, {dir}, choice, cells, session);
+  if (!cal.ok) {
+    if (session.rank == 0) std::cerr << "error: the " << cal.target << " calibration of " << cal.model
+                                     << " cannot fit: " << cal.message << "\n";
+    return {{"failed", cal.message}, {"rheology", cal.summary_note(c)}};
+  }
+  const silo::Case calibrated = cal.applied_to(c);
+  silo::continuum::validate(calibrated);
+  const auto side = run_continuum(calibrated, dir, session.rank, "continuum_calibrated", cal.identity());
+  if (session.rank != 0) return {};
+  auto comparison = silo::compare_summaries(dem, side);
+  comparison["rheology"] = cal.summary_note(calibrated);
+  comparison.erase("provenance");  // the summary's own is over it
+  return comparison;
+}
+
+// Why the calibrated comparison's values are null: its nulls under "calibrated.", for the
+// summary's explain_nulls (the reasons compare_summaries gave are for paths without the prefix).
+std::vector<silo::NullReason> calibrated_null_reasons(const nlohmann::json& dem, const nlohmann::json& side) {
+  std::vector<silo::NullReason> reasons = silo::outlet_comparison_null_reasons(dem, side);
+  for (auto& r : silo::comparison_null_reasons("the warnings of dem/summary.json",
+                                               "the warnings of continuum_calibrated/summary.json", true))
+    reasons.push_back(std::move(r));
+  for (auto& r : reasons) r.pattern = "calibrated." + r.pattern;
+  return reasons;
 }
 
 // The DEM's mu(I) fit from DIR/dem/fields.h5 (rank 0), into the case's [rheology] on every rank.
@@ -235,6 +274,8 @@ int main(int argc, char** argv) {
                     "run the continuum with the mu(I) calibrated from the DEM's fields (DIR/calibration/)");
   silo::CalibrationOptions run_calibration;
   siloapp::add_calibration_options(run_cmd, run_calibration, "calibration-");
+  siloapp::CalibrationChoice run_choice;
+  siloapp::add_calibration_choice_options(run_cmd, run_choice);
   siloapp::SweepArgs sweep_args;
   auto* sweep_cmd = app.add_subcommand("sweep", "run a sweep over orifice sizes and/or fill heights, then fit");
   sweep_cmd->add_option("sweep", sweep_args.file, "sweep file (TOML)")->required();
@@ -249,6 +290,7 @@ int main(int argc, char** argv) {
   bool no_report = false;
   sweep_cmd->add_flag("--no-report", no_report, "skip report.py (fits and sweep.json are written)");
   siloapp::add_calibration_options(sweep_cmd, sweep_args.calibration, "calibration-");
+  siloapp::add_calibration_choice_options(sweep_cmd, sweep_args.choice);
   std::string calibrate_dir;
   silo::CalibrationOptions calibration_options;
   auto* calibrate_cmd = app.add_subcommand(
@@ -427,28 +469,43 @@ int main(int argc, char** argv) {
     }
     if (*run_cmd) {
       if (calibrated) siloapp::check_calibration_options(run_calibration, "calibration-");
+      siloapp::check_calibration_choice(run_choice, calibrated);
       silo::Case c = load_validated(run_args, true);
       const auto dir = out_dir(run_args, c);
       lock_dir(dir);
       const auto dem = run_dem(c, dir, run_args, mpi);
       nlohmann::json rheology = {{"source", "the case's [rheology]"}, {"mu_s", c.rheology.mu_s},
                                  {"mu_2", c.rheology.mu_2}, {"I0", c.rheology.I0}};
-      if (calibrated) rheology = apply_calibration(c, dir, mpi, run_calibration);
-      nlohmann::json continuum;
+      if (!c.rheology_from.empty()) rheology["from"] = c.rheology_from;
+      const bool by_model = calibrated && !run_choice.legacy();
+      if (calibrated && !by_model) rheology = apply_calibration(c, dir, mpi, run_calibration);
+      nlohmann::json continuum, calibrated_side;
       {
         silo::continuum::PetscSession petsc(&petsc_argc, &petsc_argv_ptr);
         continuum = run_continuum(c, dir, mpi.rank);
+        if (by_model) calibrated_side = run_calibrated_side(c, dir, dem, run_choice, run_calibration, session);
       }
-      if (mpi.rank != 0) return 0;
+      const bool calibration_failed = calibrated_side.contains("failed");
+      if (mpi.rank != 0) return calibration_failed ? 1 : 0;
       auto comparison = silo::compare_summaries(dem, continuum);
       comparison["rheology"] = rheology;
-      silo::explain_nulls(comparison, {{"rheology.calibration.*", "see the warnings of calibration/calibration.json"}});
+      if (by_model) comparison["calibrated"] = calibrated_side;
+      std::vector<silo::NullReason> null_reasons = {{"rheology.calibration.*", "see the warnings of calibration/calibration.json"}};
+      if (by_model) {
+        comparison["calibrated"].erase("warnings");  // explained again below, under their full paths
+        if (!calibration_failed)
+          for (auto& r : calibrated_null_reasons(dem, silo::read_json_file(dir / "continuum_calibrated" / "summary.json")))
+            null_reasons.push_back(std::move(r));
+        null_reasons.push_back({"calibrated.rheology.calibration.*", "see the warnings of the calibration's own file "
+                                                                     "(calibration/MODEL/discharge.json or cells/calibration.json)"});
+      }
+      silo::explain_nulls(comparison, null_reasons);
       silo::write_file_atomically(dir / "compare" / "summary.json", comparison.dump(2) + "\n");
       print_warnings(comparison);
       std::cout << "compare: wrote " << (dir / "compare" / "summary.json").string() << "\n";
       const int report = siloapp::run_report(dir);
       if (report == 0) std::cout << "report: " << (dir / "report.html").string() << "\n";
-      return report == 0 ? 0 : 1;
+      return report == 0 && !calibration_failed ? 0 : 1;
     }
     if (*bench_continuum_cmd) {
       silo::continuum::PetscSession petsc(&petsc_argc, &petsc_argv_ptr);

@@ -13,6 +13,7 @@
 // interrupted point are resumed (run_ensemble with resume). A point directory whose case.toml
 // differs from the point's case is refused (CaseError): its results belong to another sweep.
 #include "compare/app/commands.hpp"
+#include "compare/app/model_calibration.hpp"
 
 #include <mpi.h>
 #include <petscsys.h>
@@ -239,15 +240,14 @@ void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Sw
                                  "in progress were checkpointed");
 }
 
-// The calibrated continuum of a point is done when its summary records the current calibration
-// (a sweep that gained DEM points recalibrates, and its calibrated solves are redone).
-bool calibrated_done(const fs::path& dir, const SharedCalibration& cal) {
+// The calibrated continuum of a point is done when its summary records the current calibration:
+// its kind, model and parameters (a sweep that gained DEM points recalibrates, and a sweep run
+// with another --target or --model solves again).
+bool calibrated_done(const fs::path& dir, const AppliedCalibration& cal) {
   const fs::path f = dir / "continuum_calibrated" / "summary.json";
   if (!fs::exists(f)) return false;
   const auto j = silo::read_json_file(f);
-  if (!j.contains("rheology")) return false;
-  const auto& r = j["rheology"];
-  return r.value("mu_s", -1.0) == cal.mu_s && r.value("mu_2", -1.0) == cal.mu_2 && r.value("I0", -1.0) == cal.I0;
+  return j.contains("rheology") && j["rheology"].value("calibration", nlohmann::json()) == cal.identity();
 }
 
 std::string calibration_source(std::size_t points) {
@@ -255,15 +255,21 @@ std::string calibration_source(std::size_t points) {
          " point(s) (SWEEPDIR/calibration/)";
 }
 
-// Stage 2 of `sweep --calibrated`, after every point's DEM is done on every rank: one mu(I) fit
-// over all points' DEM fields (rank 0, broadcast), then this rank's points solved with it into
-// POINT/continuum_calibrated/, one after another (PETSc is not thread-safe). Returns the
-// calibration for the summaries.
-SharedCalibration run_calibrated_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Session& s,
-                                        const silo::CalibrationOptions& options) {
+// Stage 2 of `sweep --calibrated`, after every point's DEM is done on every rank: the chosen
+// calibration over all points (the old mu(I) fit on rank 0 and broadcast; a model's cell
+// calibration of the pooled fields; or its discharge calibration, collective), then this rank's
+// points solved with its parameters into POINT/continuum_calibrated/, one after another (PETSc is
+// not thread-safe). Returns the calibration for the summaries; throws when it cannot fit.
+AppliedCalibration run_calibrated_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Session& s,
+                                         const SweepArgs& a, const CalibrationChoice& choice) {
   std::vector<fs::path> dirs;
   for (const auto& p : spec.points) dirs.push_back(sweep_dir / p.dir);
-  const SharedCalibration cal = calibrate_on_rank0(dirs, sweep_dir, s.rank, s.mpi && s.size > 1, options);
+  const AppliedCalibration cal =
+      choice.legacy()
+          ? legacy_calibration(calibrate_on_rank0(dirs, sweep_dir, s.rank, s.mpi && s.size > 1, a.calibration),
+                               calibration_source(spec.points.size()))
+          : calibrate_as_chosen(sweep_dir, dirs, choice, a.calibration, s);
+  if (!cal.ok) throw std::runtime_error("the calibration cannot fit: " + cal.message);
   Log log;
   for (std::size_t k = 0; k < spec.points.size(); ++k) {
     if (static_cast<int>(k % static_cast<std::size_t>(s.size)) != s.rank) continue;
@@ -272,16 +278,14 @@ SharedCalibration run_calibrated_points(const silo::SweepSpec& spec, const fs::p
     const auto& p = spec.points[k];
     const fs::path dir = sweep_dir / p.dir;
     if (calibrated_done(dir, cal)) continue;
-    silo::Case c = p.c;
-    c.rheology.mu_s = cal.mu_s;
-    c.rheology.mu_2 = cal.mu_2;
-    c.rheology.I0 = cal.I0;
+    const silo::Case c = cal.applied_to(p.c);
     silo::continuum::validate(c);
     log.line(label(p) + ": calibrated continuum started");
     std::ostringstream progress;
     auto result = silo::continuum::run(c, progress);
-    // The model and all its parameters as run, with the calibration's source and values over them.
-    result.summary["rheology"].update(rheology_note(c, calibration_source(spec.points.size())));
+    // The model and all its parameters as run, with the calibration's source and identity over them.
+    result.summary["rheology"].update(rheology_note(c, cal.source));
+    result.summary["rheology"]["calibration"] = cal.identity();
     silo::continuum::write_outputs(result, c, dir, "continuum_calibrated");
     log.line(label(p) + ": calibrated continuum done, m_f " + value(result.summary, "mass_flow_rate") +
              (result.summary.value("converged", false) ? " (steady)" : " (NOT steady)"));
@@ -339,6 +343,8 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
     throw silo::CaseError(spec.file.string(), "--calibrated",
                           "the calibration needs the DEM's fields: not with sweep.dem = false");
   if (calibrated) check_calibration_options(a.calibration, "calibration-");
+  CalibrationChoice choice = a.choice;
+  check_calibration_choice(choice, calibrated);
   for (const auto& p : spec.points) {
     silo::dem::validate(p.c);
     if (spec.continuum) silo::continuum::validate(p.c);
@@ -388,10 +394,10 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
     failure = std::current_exception();
   }
   if (!all_ranks_ok(failure, s)) return 1;
-  std::optional<SharedCalibration> calibration;
+  std::optional<AppliedCalibration> calibration;
   if (calibrated) {
     try {
-      calibration = run_calibrated_points(spec, sweep_dir, s, a.calibration);
+      calibration = run_calibrated_points(spec, sweep_dir, s, a, choice);
     } catch (...) {
       failure = std::current_exception();
     }
@@ -422,9 +428,7 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
         }
   if (calibration) {
     comparison["calibrated"] = silo::sweep_comparison(fits, "continuum_calibrated");
-    comparison["calibrated"]["rheology"] = {{"source", calibration_source(spec.points.size())},
-                                            {"mu_s", calibration->mu_s}, {"mu_2", calibration->mu_2},
-                                            {"I0", calibration->I0}, {"calibration", calibration->note}};
+    comparison["calibrated"]["rheology"] = calibration->summary_note(calibration->applied_to(spec.points.front().c));
   }
   silo::explain_nulls(comparison, silo::sweep_comparison_null_reasons());  // with its "calibrated" part
   silo::write_file_atomically(sweep_dir / "compare" / "fits.json", fits.dump(2) + "\n");

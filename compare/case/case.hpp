@@ -92,6 +92,9 @@ struct Case {
   std::string name;         // from [case] name, default the file's stem
   std::string description;  // [case] description
   std::string source_path;  // the file it was read from
+  // [rheology] from, resolved: the [rheology] block file whose keys were applied under the case's
+  // own ("" = none). Not a key of the case as run: case.toml holds the applied values instead.
+  std::string rheology_from;
   SiloSpec silo;
   GrainSpec grains;
   ContactSpec contact;

@@ -400,12 +400,66 @@ toml::table parse_toml_input(const std::string& text, const std::string& origin)
   }
 }
 
+namespace {
+
+// {"section.key": value} as the TOML tables of a case file.
+toml::table values_table(const nlohmann::json& values, const std::string& origin) {
+  toml::table root;
+  for (const auto& [key, v] : values.items()) {
+    const auto dot = key.rfind('.');
+    if (dot == std::string::npos) throw CaseError(origin, key, "expected section.key");
+    const std::string section = key.substr(0, dot), name = key.substr(dot + 1);
+    if (!root.contains(section)) root.insert(section, toml::table{});
+    auto* t = root.get(section)->as_table();
+    if (v.is_boolean()) t->insert_or_assign(name, v.get<bool>());
+    else if (v.is_number_integer()) t->insert_or_assign(name, v.get<std::int64_t>());
+    else if (v.is_number()) t->insert_or_assign(name, v.get<double>());
+    else if (v.is_string()) t->insert_or_assign(name, v.get<std::string>());
+    else throw CaseError(origin, key, "expected a number, string or boolean, got " + v.dump());
+  }
+  return root;
+}
+
+
+// Takes `rheology.from` out of `table` (it is not a key of the case as run); returns its value,
+// empty when absent. A value that is not a non-empty string is a CaseError.
+std::string take_rheology_from(toml::table& table, const std::string& origin) {
+  auto* rheology = table["rheology"].as_table();
+  if (!rheology || !rheology->contains("from")) return {};
+  const auto path = (*rheology)["from"].value_exact<std::string>();
+  if (!path || path->empty())
+    throw CaseError(origin, "rheology.from", "expected the path of a calibration's rheology.toml (a string)");
+  rheology->erase("from");
+  return *path;
+}
+
+}  // namespace
+
 Case parse_case(const std::string& toml_text, const std::string& origin,
                 const std::vector<std::string>& overrides) {
   Case c;
-  const toml::table root = parse_toml_input(toml_text, origin);
+  toml::table root = parse_toml_input(toml_text, origin);
+  std::vector<toml::table> set_tables;
+  for (const auto& o : overrides) set_tables.push_back(override_table(o));
+  // [rheology] from: the named file's keys are applied first, so that the case file's own keys and
+  // then --set win over them (a case names a calibration and adjusts it). A relative path is the
+  // case file's neighbour; one given with --set is relative to the current directory.
+  std::string from = take_rheology_from(root, origin);
+  std::filesystem::path from_path = std::filesystem::path(origin).parent_path() / from;
+  std::string from_origin = origin;
+  for (std::size_t k = 0; k < overrides.size(); ++k)
+    if (std::string f = take_rheology_from(set_tables[k], "--set " + overrides[k]); !f.empty()) {
+      from = f;
+      from_path = f;
+      from_origin = "--set " + overrides[k];
+    }
+  if (!from.empty()) {
+    // Only the final case must satisfy the cross-key rules: the case's own keys may complete it.
+    apply_table(c, values_table(read_rheology_block(from_path, from_origin), from_path.string()), from_path.string());
+    c.rheology_from = std::filesystem::absolute(from_path).lexically_normal().string();
+  }
   apply_table(c, root, origin);
-  for (const auto& o : overrides) apply_table(c, override_table(o), "--set " + o);
+  for (std::size_t k = 0; k < overrides.size(); ++k) apply_table(c, set_tables[k], "--set " + overrides[k]);
   validate_cross_fields(c, origin);
   c.source_path = origin;
   if (c.name.empty()) c.name = std::filesystem::path(origin).stem().string();
@@ -503,6 +557,12 @@ bool same_case_text(const std::string& toml_text, const Case& c) {
   }
 }
 
+
+void apply_case_values(Case& c, const nlohmann::json& values, const std::string& origin) {
+  apply_table(c, values_table(values, origin), origin);
+  validate_cross_fields(c, origin);
+}
+
 nlohmann::json checked_case_value(const std::string& key, const std::string& value_toml,
                                   const std::string& origin, const std::string& where) {
   const auto dot = key.rfind('.');
@@ -535,6 +595,14 @@ const std::vector<CaseKeyInfo>& case_schema() {
   static const std::vector<CaseKeyInfo> infos = [] {
     std::vector<CaseKeyInfo> v;
     for (const auto& k : schema()) v.push_back(k.info);
+    // rheology.from is read before the other keys and is no member of the case as run (parse_case),
+    // so it is documented here, after the last rheology key, rather than in schema().
+    auto last_rheology = v.begin();
+    for (auto it = v.begin(); it != v.end(); ++it)
+      if (it->section == "rheology") last_rheology = it;
+    v.insert(last_rheology + 1, CaseKeyInfo{"rheology", "from", "string", "", "\"\"", "a path",
+                                            "a calibration's [rheology] block (DIR/calibration/MODEL, or its "
+                                            "rheology.toml) applied under this file's own keys"});
     return v;
   }();
   return infos;

@@ -58,6 +58,18 @@ bool same_case_text(const std::string& toml_text, const Case& c);
 nlohmann::json checked_case_value(const std::string& key, const std::string& value_toml,
                                   const std::string& origin, const std::string& where);
 
+// Sets `values` ({"rheology.mu_2": 0.75, "rheology.model": "nonlocal"}, JSON numbers, strings or
+// booleans) on `c`, each checked as a case file's key is (type, range, choices), then the
+// cross-key rules. Throws CaseError(origin, key, reason).
+void apply_case_values(Case& c, const nlohmann::json& values, const std::string& origin);
+
+// The keys of the [rheology] block file FILE (a calibration's rheology.toml; a directory stands
+// for its rheology.toml) as {"rheology.KEY": value}, each checked like a case key. A missing or
+// unreadable file, another section, a key that is not a rheology key (`from` included: no chains)
+// or a bad value throws CaseError(origin, key_name, "FILE: reason").
+nlohmann::json read_rheology_block(const std::filesystem::path& file, const std::string& origin,
+                                   const std::string& key_name = "rheology.from");
+
 // Every key of the schema, for docs/cases.md and `siloflow check --keys`.
 const std::vector<CaseKeyInfo>& case_schema();
 
