@@ -41,3 +41,8 @@ siloflow_add_test(test_compare_discharge_calibration SOURCES test_discharge_cali
 siloflow_add_test(test_compare_discharge_calibration_run SOURCES test_discharge_calibration_run.cpp LABELS case
                   LIBS silo::compare TIMEOUT 300)
 add_dependencies(test_compare_discharge_calibration_run siloflow)
+# run and sweep --calibrated --target discharge through the program on a tiny silo, and
+# [rheology] from.
+siloflow_add_test(test_compare_calibrated_run SOURCES test_calibrated_run.cpp LABELS case
+                  LIBS silo::compare TIMEOUT 300)
+add_dependencies(test_compare_calibrated_run siloflow)
