@@ -129,6 +129,14 @@ std::string label(const silo::SweepPoint& p) {
   return s.str();
 }
 
+// " (steady)" or " (NOT steady)" of a continuum summary. One out-of-line function rather than
+// json::value at each call: g++ 12 warns of a null dereference inside json::value<bool> once it
+// is inlined in several places (-Wnull-dereference).
+std::string steadiness(const nlohmann::json& summary) {
+  const auto it = summary.find("converged");
+  return it != summary.end() && it->is_boolean() && it->get<bool>() ? " (steady)" : " (NOT steady)";
+}
+
 std::string value(const nlohmann::json& j, const char* key) {
   if (!j.contains(key) || !j[key].is_number()) return "n/a";
   std::ostringstream s;
@@ -158,7 +166,7 @@ void run_point_continuum(const silo::SweepPoint& p, const fs::path& dir, Log& lo
   const auto result = silo::continuum::run(p.c, progress);
   silo::continuum::write_outputs(result, p.c, dir);
   log.line(label(p) + ": continuum done, m_f " + value(result.summary, "mass_flow_rate") +
-           (result.summary.value("converged", false) ? " (steady)" : " (NOT steady)"));
+           steadiness(result.summary));
   log.warnings(label(p) + " continuum", result.summary);
 }
 
@@ -288,7 +296,7 @@ AppliedCalibration run_calibrated_points(const silo::SweepSpec& spec, const fs::
     result.summary["rheology"]["calibration"] = cal.identity();
     silo::continuum::write_outputs(result, c, dir, "continuum_calibrated");
     log.line(label(p) + ": calibrated continuum done, m_f " + value(result.summary, "mass_flow_rate") +
-             (result.summary.value("converged", false) ? " (steady)" : " (NOT steady)"));
+             steadiness(result.summary));
     log.warnings(label(p) + " calibrated continuum", result.summary);
   }
   return cal;
