@@ -43,3 +43,8 @@ siloflow_add_test(test_compare_discharge_calibration_run SOURCES test_discharge_
 add_dependencies(test_compare_discharge_calibration_run siloflow)
 # The verdict against hand-computed agreement, chi2, goal and ranking.
 siloflow_add_test(test_compare_verdict SOURCES test_verdict.cpp LABELS unit LIBS silo::compare TIMEOUT 60)
+# run and sweep --calibrated --target discharge through the program on a tiny silo, and
+# [rheology] from.
+siloflow_add_test(test_compare_calibrated_run SOURCES test_calibrated_run.cpp LABELS case
+                  LIBS silo::compare TIMEOUT 300)
+add_dependencies(test_compare_calibrated_run siloflow)
