@@ -205,10 +205,11 @@ PetscErrorCode compute_coefficients(MacGrid& c) {
       const double pc = p[j][i][c.sP];
       e[j][i][c.sEc] = point_viscosity(c, gd, pc, gl[j][i][c.sP]);
       if (compressible) {
-        phi[j][i][c.sP] = model->packing_fraction(model->inertial_number(gd, pc));
+        const double pf = c.phi_floor ? std::max(pc, c.cfg.rheology.p_min) : pc;
+        phi[j][i][c.sP] = model->packing_fraction(model->inertial_number(gd, pf));
         // The viscous operator carries 2 eta D = 2 eta D' + eta (div u) 1: the bulk term adds the
         // rest of zeta (div u) 1.
-        z[j][i][c.sP] = model->bulk_viscosity(gd, pc) - e[j][i][c.sEc];
+        z[j][i][c.sP] = model->bulk_viscosity(gd, pf) - e[j][i][c.sEc];
       }
     }
   for (PetscInt j = c.ys; j < c.ys + c.ym + c.ey; ++j)

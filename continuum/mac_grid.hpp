@@ -36,6 +36,11 @@ struct MacGrid {
   // zeta - eta_c on cells (local vector of dmP): the bulk stress beyond the viscous operator's
   // eta (div u) 1, zero for incompressible models (compute_coefficients).
   Vec Zl = nullptr;
+  // The compressible model's Phi(I) and zeta evaluated at max(p, p_min) (p_min of the shear law):
+  // a cell whose iterate has p <= 0 keeps the packing and bulk viscosity of p = p_min instead of
+  // jumping to the unconfined phi_min, zeta = 0 (docs/continuum-numerics.md section 12; the
+  // steady solver's -steady_phi_floor, default true).
+  bool phi_floor = true;
   Mat L = nullptr;  // viscous operator div(2 eta D(u)) on dmV
 
   bool periodic() const { return cfg.periodic_x; }

@@ -20,6 +20,7 @@
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 
 #include <petscksp.h>
 
@@ -44,6 +45,9 @@ struct SteadyCtx : MacGrid {
   double newton_alpha = 0.7;     // weight of the viscous tangent (alpha = 1 diverges: section 13)
   bool newton_pressure = true;   // with its d eta / d p columns
   bool newton_walls = true;      // and the wall traction's derivatives
+  // The compressible model's mass flux with the donor cell's density (-steady_mass_flux upwind,
+  // the default; `central` for the face mean): FaceDensity::flux_u.
+  bool donor_mass_flux = false;
 };
 
 PetscErrorCode create(SteadyCtx& c) {
@@ -188,6 +192,20 @@ struct FaceDensity {
     if (j == c.cfg.ny) return phi[c.cfg.ny - 1][i][c.sP];
     return 0.5 * (phi[j - 1][i][c.sP] + phi[j][i][c.sP]);
   }
+  // The density of the mass flux phi_f u through a face with velocity uf: with `donor`, the
+  // upstream cell's phi (first-order upwind, the donor cell); else the mean above. The mean makes
+  // div(phi_f u) a central difference of u . grad phi, blind to a phi that alternates from cell to
+  // cell along the flow: that mode is what the lagged Phi(I) excites in the fast outlet column
+  // (docs/continuum-numerics.md section 12). Open base and top faces have one cell either way.
+  bool donor = false;
+  double flux_u(PetscInt i, PetscInt j, double uf) const {
+    if (!donor || c.u_wall(i)) return u(i, j);
+    return uf >= 0 ? phi[j][i - 1][c.sP] : phi[j][i][c.sP];
+  }
+  double flux_v(PetscInt i, PetscInt j, double vf) const {
+    if (!donor || j == 0 || j == c.cfg.ny) return v(i, j);
+    return vf >= 0 ? phi[j - 1][i][c.sP] : phi[j][i][c.sP];
+  }
 };
 
 
@@ -210,7 +228,7 @@ PetscErrorCode residual(SteadyCtx& c, Residual& out) {
   PetscCall(DMStagVecGetArrayRead(c.dmP, c.Pl, &p));
   PetscCall(DMStagVecGetArrayRead(c.dmP, c.Phil, &phi));
   PetscCall(DMStagVecGetArray(c.dmS, c.Rl, &r));
-  const FaceDensity rf{c, phi};
+  const FaceDensity rf{c, phi, c.donor_mass_flux};
   double rmax = 0, dmax = 0;
   for (PetscInt j = c.ys; j < c.ys + c.ym + c.ey; ++j)
     for (PetscInt i = c.xs; i < c.xs + c.xm + c.ex; ++i) {
@@ -249,8 +267,9 @@ PetscErrorCode residual(SteadyCtx& c, Residual& out) {
         rmax = std::max(rmax, std::abs(rv));
       }
       if (i < c.xs + c.xm && j < c.ys + c.ym) {
-        const double div = (rf.u(i + 1, j) * a[j][i + 1][c.sU] - rf.u(i, j) * a[j][i][c.sU] +
-                            rf.v(i, j + 1) * a[j + 1][i][c.sV] - rf.v(i, j) * a[j][i][c.sV]) / h;
+        const double ue = a[j][i + 1][c.sU], uw = a[j][i][c.sU], vn = a[j + 1][i][c.sV], vs = a[j][i][c.sV];
+        const double div = (rf.flux_u(i + 1, j, ue) * ue - rf.flux_u(i, j, uw) * uw + rf.flux_v(i, j + 1, vn) * vn -
+                            rf.flux_v(i, j, vs) * vs) / h;
         r[j][i][c.tP] = -div;
         dmax = std::max(dmax, std::abs(div));
       }
@@ -351,7 +370,7 @@ PetscErrorCode assemble_iteration_matrix(SteadyCtx& c, double dtau, bool newton)
   Arr a, phi;
   PetscCall(DMStagVecGetArrayRead(c.dmV, c.Ul, &a));
   PetscCall(DMStagVecGetArrayRead(c.dmP, c.Phil, &phi));
-  const FaceDensity rf{c, phi};
+  const FaceDensity rf{c, phi, c.donor_mass_flux};
   auto u = [&](PetscInt i, PetscInt j) { return a[j][i][c.sU]; };
   auto v = [&](PetscInt i, PetscInt j) { return a[j][i][c.sV]; };
   auto identity = [&](DMStagStencilLocation loc, PetscInt i, PetscInt j) -> PetscErrorCode {
@@ -436,10 +455,11 @@ PetscErrorCode assemble_iteration_matrix(SteadyCtx& c, double dtau, bool newton)
     for (PetscInt i = c.xs; i < c.xs + c.xm; ++i) {
       Row R{&c, {}, {}, 0};
       R.add_p(i, j, 0.0);  // the (zero) diagonal keeps the pattern of the saddle-point matrix
-      R.add_u(i + 1, j, -rf.u(i + 1, j) / h);
-      R.add_u(i, j, rf.u(i, j) / h);
-      R.add_v(i, j + 1, -rf.v(i, j + 1) / h);
-      R.add_v(i, j, rf.v(i, j) / h);
+      // (Picard: the donor cell chosen by the sign of u^k)
+      R.add_u(i + 1, j, -rf.flux_u(i + 1, j, u(i + 1, j)) / h);
+      R.add_u(i, j, rf.flux_u(i, j, u(i, j)) / h);
+      R.add_v(i, j + 1, -rf.flux_v(i, j + 1, v(i, j + 1)) / h);
+      R.add_v(i, j, rf.flux_v(i, j, v(i, j)) / h);
       DMStagStencil row{DMSTAG_ELEMENT, i, j, 0, 0};
       PetscCall(DMStagMatSetValuesStencil(c.dmS, c.A, 1, &row, R.n, R.col, R.val, ADD_VALUES));
     }
@@ -490,6 +510,17 @@ PetscErrorCode read_settings(SteadyCtx& c, Settings& s) {
   if (set) c.newton_pressure = pb;
   PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-steady_newton_walls", &pb, &set));
   if (set) c.newton_walls = pb;
+  // The compressible model's mass-flux density and pressure floor (docs/continuum-numerics.md
+  // section 12: the face mean and the unconfined jump at p <= 0 do not converge at h = 0.5).
+  const bool compressible = c.cfg.model && c.cfg.model->compressible();
+  char flux[16] = "upwind";
+  PetscCall(PetscOptionsGetString(nullptr, nullptr, "-steady_mass_flux", flux, sizeof(flux), &set));
+  const std::string mass_flux = flux;
+  PetscCheck(mass_flux == "upwind" || mass_flux == "central", c.comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-steady_mass_flux must be upwind or central");
+  c.donor_mass_flux = compressible && mass_flux == "upwind";
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-steady_phi_floor", &pb, &set));
+  if (set) c.phi_floor = pb;
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_relax_phi", &r, &set));
   if (set) s.relax_phi = r;
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_relax_fluidity", &r, &set));
@@ -544,6 +575,8 @@ PetscErrorCode describe(SteadyCtx& c, SolverOutput& o, const Settings& s) {
                                    {"steady_refactor_every", num(static_cast<double>(s.refactor))},
                                    {"steady_refactor_iterations", num(static_cast<double>(s.max_linear))},
                                    {"steady_anderson_depth", num(static_cast<double>(s.anderson))},
+                                   {"steady_mass_flux", c.donor_mass_flux ? "upwind" : "central"},
+                                   {"steady_phi_floor", c.phi_floor ? "true" : "false"},
                                    {"steady_relax_phi", num(s.relax_phi)},
                                    {"steady_relax_fluidity", num(s.relax_g)},
                                    {"steady_relax_fluidity_min", num(s.relax_g_min)},

@@ -235,6 +235,39 @@ TEST(ModelVerify, CompressibleSiloConservesMassAndDilatesAtTheOrifice) {
   EXPECT_LT(phi_out, bulk);
 }
 
+// The silo of issue 9 (W = 16, D = 6, H = 10) at h = 0.5, 32 x 20 cells: with the face-mean
+// density in the mass flux the lagged Phi(I) drives a phi that alternates from cell to cell in the
+// fast column above the orifice, which the central div(phi_f u) does not see, and the iteration
+// never settles (du/u 3e-2 - 1e-1 after 600 iterations, docs/continuum-numerics.md section 12);
+// the donor-cell density (the default) converges, conserving mass to the iteration error.
+TEST(ModelVerify, CompressibleSiloConvergesAtHalfCellWithTheDonorCellMassFlux) {
+  silo::Case k = sv::smoke_silo("tiny_phi");
+  k.silo.width = 16;
+  k.silo.orifice = 6;
+  k.silo.fill_height = 10;
+  k.continuum.cell_size = 0.5;
+  k.continuum.solver = "steady";
+  k.continuum.grid_error = false;
+  k.rheology.model = "mu_of_I_phi_of_I";
+  auto solve = [&k](const char* flux) {
+    const std::vector<std::string> names = sc::insert_petsc_options({{"steady_mass_flux", flux}});
+    std::ostringstream log;
+    const sc::ContinuumResult r = sc::run(k, log);
+    sc::clear_petsc_options(names);
+    return r.summary;
+  };
+  const nlohmann::json up = solve("upwind"), central = solve("central");
+  const double out = up["mass_flow_rate"].get<double>(), in = up["mass_flow_rate_in"].get<double>();
+  std::printf("phi(I) tiny silo h = 0.5: donor cell converged %d in %lld iterations, m_f %.5f (in %.5f); "
+              "central converged %d\n",
+              up["converged"].get<bool>(), static_cast<long long>(up["steps"].get<std::int64_t>()), out, in,
+              central["converged"].get<bool>());
+  ASSERT_TRUE(up["converged"].get<bool>());
+  EXPECT_FALSE(central["converged"].get<bool>());
+  // Summed continuity rows: outflow = inflow to the Picard tolerance (1e-5) times the density.
+  EXPECT_NEAR(out, in, 1e-4 * out);
+}
+
 TEST(ModelVerify, NonlocalInclinedLayerMatchesFluidityReference) {
   const NoAnderson no_anderson;
   const double Hl = 4.0, rho_b = 0.84;
