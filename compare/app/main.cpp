@@ -500,7 +500,6 @@ int main(int argc, char** argv) {
         null_reasons.push_back({"calibrated.rheology.calibration.*", "see the warnings of the calibration's own file "
                                                                      "(calibration/MODEL/discharge.json or cells/calibration.json)"});
       }
-      silo::explain_nulls(comparison, null_reasons);
       // The verdict over the run's continua (docs/physics.md section 14). Plain --calibrated ran
       // DIR/continuum with the cell-calibrated mu(I): its run is labelled so.
       try {
@@ -509,9 +508,12 @@ int main(int argc, char** argv) {
           for (auto& r : runs)
             if (r.kind == "case") r.label = r.model + " (mu(I) calibrated from the cells, calibration/)";
         comparison["verdict"] = silo::verdict_json({dir}, runs);
+        comparison["verdict"].erase("warnings");  // explained with the summary's nulls
+        for (auto& r : silo::verdict_null_reasons("verdict.")) null_reasons.push_back(std::move(r));
       } catch (const std::exception& e) {
         std::cerr << "warning: no verdict: " << e.what() << "\n";
       }
+      silo::explain_nulls(comparison, null_reasons);
       silo::write_file_atomically(dir / "compare" / "summary.json", comparison.dump(2) + "\n");
       print_warnings(comparison);
       std::cout << "compare: wrote " << (dir / "compare" / "summary.json").string() << "\n";

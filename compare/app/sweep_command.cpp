@@ -439,7 +439,6 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
     comparison["calibrated"] = silo::sweep_comparison(fits, "continuum_calibrated");
     comparison["calibrated"]["rheology"] = calibration->summary_note(calibration->applied_to(spec.points.front().c));
   }
-  silo::explain_nulls(comparison, silo::sweep_comparison_null_reasons());  // with its "calibrated" part
   // The verdict over every model run of the sweep (docs/physics.md section 14), when it has a DEM
   // side; a sweep with varied keys mixes cases, so it has none.
   if (spec.dem && spec.vary.empty()) {
@@ -449,11 +448,15 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
     if (!dirs.empty()) {
       try {
         comparison["verdict"] = silo::verdict_json(dirs, silo::find_verdict_runs(sweep_dir, dirs));
+        comparison["verdict"].erase("warnings");  // explained below under "verdict."
       } catch (const std::exception& e) {
         std::cerr << "warning: sweep: no verdict: " << e.what() << "\n";
       }
     }
   }
+  auto reasons = silo::sweep_comparison_null_reasons();  // with its "calibrated" part
+  for (auto& r : silo::verdict_null_reasons("verdict.")) reasons.push_back(std::move(r));
+  silo::explain_nulls(comparison, reasons);
   silo::write_file_atomically(sweep_dir / "compare" / "fits.json", fits.dump(2) + "\n");
   silo::write_file_atomically(sweep_dir / "compare" / "summary.json", comparison.dump(2) + "\n");
   for (const nlohmann::json* j : {&fits, static_cast<const nlohmann::json*>(&comparison)})

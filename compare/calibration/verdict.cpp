@@ -233,12 +233,16 @@ nlohmann::json verdict_json(const std::vector<fs::path>& point_dirs, const std::
   out["ranking"] = nlohmann::json::array();
   for (const auto& [v, label] : rank) out["ranking"].push_back(label);
   out["provenance"] = provenance_json();
-  explain_nulls(out, {{"runs*.goal.*", "no point (or no fit) has both a DEM and a continuum value of it"},
-                      {"runs*.chi2_per_term", "no quantity has both sides and a combined error"},
-                      {"runs*.fits.*", "the fit could not be made on one side (a single point, or see compare/fits.json)"},
-                      {"runs*.points*", "the side has no value there: see that side's summary warnings"},
-                      {"runs*.parameters*", "not recorded by the run's summary"}});
+  explain_nulls(out, verdict_null_reasons(""));
   return out;
+}
+
+std::vector<NullReason> verdict_null_reasons(const std::string& prefix) {
+  return {{prefix + "runs*.goal.*", "no point (or no fit) has both a DEM and a continuum value of it"},
+          {prefix + "runs*.chi2_per_term", "no quantity has both sides and a combined error"},
+          {prefix + "runs*.fits.*", "the fit could not be made on one side (a single point, or see compare/fits.json)"},
+          {prefix + "runs*.points*", "the side has no value there: see that side's summary warnings"},
+          {prefix + "runs*.parameters*", "not recorded by the run's summary"}};
 }
 
 nlohmann::json write_verdict(const fs::path& dir, const std::vector<fs::path>& point_dirs) {
@@ -247,6 +251,8 @@ nlohmann::json write_verdict(const fs::path& dir, const std::vector<fs::path>& p
   const fs::path f = dir / "compare" / "summary.json";
   nlohmann::json s = fs::exists(f) ? read_json_file(f) : nlohmann::json::object();
   s["verdict"] = v;
+  s["verdict"].erase("warnings");  // explained in the summary's own warnings, under "verdict."
+  explain_nulls(s, verdict_null_reasons("verdict."));
   write_file_atomically(f, s.dump(2) + "\n");
   return v;
 }

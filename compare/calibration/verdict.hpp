@@ -22,6 +22,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "compare/io/null_warnings.hpp"
+
 namespace silo {
 
 // The quantities tabulated per point, by their summary keys.
@@ -41,9 +43,14 @@ struct VerdictRun {
 std::vector<VerdictRun> find_verdict_runs(const std::filesystem::path& dir,
                                           const std::vector<std::filesystem::path>& point_dirs);
 
-// The verdict object: {"criterion", "goal_definition", "runs": [...], "ranking": [labels]}.
+// The verdict object: {"criterion", "goal_definition", "runs": [...], "ranking": [labels],
+// "warnings"} (explain_nulls with verdict_null_reasons(""); drop "warnings" when embedding it).
 // `point_dirs` give the DEM side (dem/summary.json, case.toml).
 nlohmann::json verdict_json(const std::vector<std::filesystem::path>& point_dirs, const std::vector<VerdictRun>& runs);
+
+// Why the verdict's values are null, for explain_nulls on a summary that holds the verdict under
+// `prefix` ("verdict." in compare/summary.json; "" for the verdict alone).
+std::vector<NullReason> verdict_null_reasons(const std::string& prefix);
 
 // Builds the verdict of DIR and writes it into DIR/compare/summary.json under "verdict" (the file
 // created when absent, atomically). Returns the verdict.

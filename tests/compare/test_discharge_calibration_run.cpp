@@ -23,20 +23,22 @@ const fs::path kRoot = fs::temp_directory_path() / "siloflow_discharge_run_test"
 // A sweep-like directory: points/P<D>/ with case.toml and a dem/summary.json holding the
 // continuum's own observables with 1 % standard errors.
 fs::path make_synthetic(const std::string& name, const std::string& model, const std::string& truth_key,
-                        double truth, const std::vector<int>& orifices) {
+                        double truth, const std::vector<int>& orifices, const std::string& extra_toml = "") {
   const fs::path dir = kRoot / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   {
     std::ofstream(dir / "base.toml") << "[silo]\nwidth = 16.0\norifice = 6.0\nfill_height = 10.0\n"
-                                     << "[continuum]\ncell_size = 0.5\n[rheology]\nmodel = \"" << model << "\"\n";
+                                     << "[continuum]\ncell_size = 0.5\n[rheology]\nmodel = \"" << model << "\"\n"
+                                     << extra_toml;
   }
   nlohmann::json sweep = {{"points", nlohmann::json::array()}};
   for (int D : orifices) {
-    const fs::path p = dir / "points" / ("P" + std::to_string(D));
+    const std::string point_name = std::string("P").append(std::to_string(D));  // (g++ 12 -Wrestrict on "P" + s)
+    const fs::path p = dir / "points" / point_name;
     const auto r = siloflow("continuum '" + (dir / "base.toml").string() + "' --set silo.orifice=" + std::to_string(D) +
                                 " --set " + truth_key + "=" + std::to_string(truth) + " --out '" + p.string() + "'",
-                            dir / ("make_" + std::to_string(D) + ".log"));
+                            dir / ("make_" + point_name + ".log"));
     EXPECT_EQ(r.status, 0) << r.output;
     const auto s = nlohmann::json::parse(read(p / "continuum" / "summary.json"));
     nlohmann::json dem;
@@ -47,7 +49,7 @@ fs::path make_synthetic(const std::string& name, const std::string& model, const
     dem["phi_bulk"] = s["bulk_density"];
     fs::create_directories(p / "dem");
     std::ofstream(p / "dem" / "summary.json") << dem.dump();
-    sweep["points"].push_back({{"dir", "points/P" + std::to_string(D)}});
+    sweep["points"].push_back({{"dir", "points/" + point_name}});
   }
   std::ofstream(dir / "sweep.json") << sweep.dump();
   return dir;
@@ -101,9 +103,12 @@ TEST(DischargeCalibrationRun, MoreParametersThanPointsIsRefusedWithExit1AndTheRe
 }
 
 TEST(DischargeCalibrationRun, ASolveThatFailsSaysSoWithExit1) {
-  // The compressible model does not converge on this silo (docs/continuum-numerics.md section
-  // 12): its calibration must stop at the first solve, naming the point.
-  const fs::path dir = make_synthetic("fails", "mu_of_I", "rheology.mu_2", 0.75, {6});
+  // The compressible model with the central (averaged) face density of its mass flux does not
+  // converge on this silo at h = 0.5 (docs/continuum-numerics.md section 12; the model test
+  // CompressibleSiloConvergesAtHalfCellWithTheDonorCellMassFlux checks that it fails): the
+  // calibration must stop at the first solve, naming the point.
+  const fs::path dir = make_synthetic("fails", "mu_of_I", "rheology.mu_2", 0.75, {6},
+                                      "[continuum.petsc]\nsteady_mass_flux = \"central\"\n");
   const auto f = siloflow("calibrate '" + dir.string() + "' --target discharge --model mu_of_I_phi_of_I --free rheology.mu_2",
                           dir / "calibrate.log");
   EXPECT_EQ(f.status, 1) << f.output;
