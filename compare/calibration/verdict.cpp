@@ -238,7 +238,9 @@ nlohmann::json verdict_json(const std::vector<fs::path>& point_dirs, const std::
 }
 
 std::vector<NullReason> verdict_null_reasons(const std::string& prefix) {
-  return {{prefix + "runs*.goal.*", "no point (or no fit) has both a DEM and a continuum value of it"},
+  return {{prefix + "runs*.points*.continuum.stderr",
+           "a continuum solve has no standard error; its error is the discretisation_error beside it"},
+          {prefix + "runs*.goal.*", "no point (or no fit) has both a DEM and a continuum value of it"},
           {prefix + "runs*.chi2_per_term", "no quantity has both sides and a combined error"},
           {prefix + "runs*.fits.*", "the fit could not be made on one side (a single point, or see compare/fits.json)"},
           {prefix + "runs*.points*", "the side has no value there: see that side's summary warnings"},
