@@ -205,7 +205,10 @@ DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s
     free.assign(d.begin(), d.begin() + static_cast<long>(std::min<std::size_t>({2, n, d.size()})));
   }
   std::map<std::string, std::pair<double, double>> bounds;
-  for (const auto& b : a.bounds) bounds.insert_or_assign(parse_bound(b).first, parse_bound(b).second);
+  for (const auto& b : a.bounds) {
+    auto [key, range] = parse_bound(b);
+    bounds.insert_or_assign(key, range);
+  }
   // Starting values: the model's cell calibration when it has been made, else the case's.
   // Starting values: a [rheology] file given, the model's cell calibration when it has been made,
   // else the case's.

@@ -188,6 +188,7 @@ std::vector<std::vector<PointSolution>> Calibration::solve_sets(const std::vecto
   std::vector<std::vector<PointSolution>> out(sets.size());
   in_domain.assign(sets.size(), true);
   std::vector<SolveRequest> misses;
+  std::vector<std::size_t> miss_set;  // the parameter set of each miss
   std::vector<std::pair<std::size_t, std::size_t>> where;  // (set, point) of each miss
   std::vector<std::vector<std::string>> keys(sets.size());
   for (std::size_t s = 0; s < sets.size(); ++s) {
@@ -227,7 +228,10 @@ std::vector<std::vector<PointSolution>> Calibration::solve_sets(const std::vecto
       // The same case twice in one batch (a repeated parameter set) is solved once.
       bool duplicate = false;
       for (const auto& m : misses) duplicate = duplicate || m.key == key;
-      if (!duplicate) misses.push_back(SolveRequest{i, cases[i], grid_error, key});
+      if (!duplicate) {
+        misses.push_back(SolveRequest{i, cases[i], key});
+        miss_set.push_back(s);
+      }
       where.emplace_back(s, i);
     }
   }
@@ -236,11 +240,7 @@ std::vector<std::vector<PointSolution>> Calibration::solve_sets(const std::vecto
     const std::vector<PointSolution> solved = solve_(misses);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     for (std::size_t m = 0; m < misses.size(); ++m) {
-      const std::size_t s = [&] {
-        for (std::size_t k = 0; k < sets.size(); ++k)
-          if (!keys[k].empty() && keys[k][misses[m].point] == misses[m].key) return k;
-        return std::size_t{0};
-      }();
+      const std::size_t s = miss_set[m];
       store(misses[m], solved[m], sets[s]);
       DischargeCalibrationResult::SolveRecord rec{misses[m].key, points_[misses[m].point].name, sets[s],
                                                   misses[m].c.continuum.cell_size};

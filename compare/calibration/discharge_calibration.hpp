@@ -86,8 +86,7 @@ const std::vector<std::string>& point_solution_keys();
 // One solve to make: point `point` with the full case `c` (parameters applied, grid set).
 struct SolveRequest {
   std::size_t point = 0;
-  Case c;
-  bool grid_error = false;  // also solve at 2h for PointSolution::grid_error
+  Case c;                   // c.continuum.grid_error: also solve at 2h for PointSolution::grid_error
   std::string key;          // the cache key (a hash of the case as run; set by the calibration)
 };
 
