@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "compare/case/case_file.hpp"
+#include "continuum/nonlocal_law.hpp"
 #include "continuum/rheology.hpp"
 #include "continuum/rheology_model.hpp"
 
@@ -54,20 +55,13 @@ class NonlocalModel final : public RheologyModel, public FluidityLaw {
     return silo::continuum::inertial_number(r_, gammadot, p);
   }
 
-  // g_loc = gammadot / mu of the local law at (mu, p): I = (mu - mu_s) / b, gammadot = I sqrt(p /
-  // rho) / d (Kamrin & Koval 2012, eq. for the local fluidity).
+  // g_loc and xi: continuum/nonlocal_law.hpp; g_loc at max(p, p_min) like the shear law.
   double local_fluidity(double mu, double p) const override {
-    if (!(p > 0) || !(mu > q_.mu_s)) return 0.0;
-    const double pc = std::max(p, r_.p_min);
-    return std::sqrt(pc / r_.grain_density) / r_.grain_diameter * (mu - q_.mu_s) / (q_.b * mu);
+    if (!(p > 0)) return 0.0;
+    return nonlocal_local_fluidity(mu, std::max(p, r_.p_min), q_.mu_s, q_.b, r_.grain_density, r_.grain_diameter);
   }
-  // xi = A d / sqrt(|mu - mu_s|) diverges at mu = mu_s; capped at xi_max (a finite screening
-  // length keeps the Helmholtz operator g/xi^2 - lap g positive definite).
   double cooperativity_length(double mu) const override {
-    const double dmu = std::abs(mu - q_.mu_s);
-    const double cap = q_.xi_max;
-    if (!(dmu > 0)) return cap;
-    return std::min(q_.A * r_.grain_diameter / std::sqrt(dmu), cap);
+    return nonlocal_cooperativity_length(mu, q_.mu_s, q_.A, q_.xi_max, r_.grain_diameter);
   }
   FluidityBoundary boundary() const override { return q_.boundary; }
 

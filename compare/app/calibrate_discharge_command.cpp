@@ -191,6 +191,7 @@ DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s
   o.targets = a.targets.empty() ? std::vector<std::string>{"m_f"} : split_list(a.targets);
   o.search_cell_size = a.search_cell_size;
   o.max_iterations = a.max_iterations;
+  o.jacobian = a.jacobian;
   const fs::path out = dir / "calibration" / o.model;
   o.cache_dir = out / "solves";
   o.write_cache = s.rank == 0;

@@ -51,6 +51,7 @@ struct DischargeArgs {
   std::string start = "cells";             // "cells" (the model's cell calibration if made) or "case"
   double search_cell_size = 0;             // 0: each point's continuum.cell_size
   int max_iterations = 20;
+  std::string jacobian = "broyden";        // "broyden" or "fd"
 };
 
 // Locks DIR for this process (silo::OutputLock) before anything is written there. Rank 0 takes

@@ -327,6 +327,10 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   calibrate_cmd->add_option("--max-iterations", discharge.max_iterations, "discharge: most trust-region iterations")
       ->capture_default_str()->check(CLI::Range(1, 1000));
+  calibrate_cmd->add_option("--jacobian", discharge.jacobian,
+                            "discharge: broyden (finite differences at the start and the solution, Broyden's update "
+                            "between: no solves) or fd (finite differences at every accepted step)")
+      ->capture_default_str()->check(CLI::IsMember({"broyden", "fd"}));
   siloapp::CellCalibrationArgs cell_calibration_args;
   siloapp::add_cell_calibration_options(calibrate_cmd, cell_calibration_args);
   std::string reanalyse_dir;

@@ -34,6 +34,8 @@ constexpr double kAtBoundFraction = 1e-3;
 // A trial step outside the model's domain gets the current residuals scaled by this (> 1: the
 // trust region sees chi2 grow 100-fold and rejects the step).
 constexpr double kDomainPenalty = 10.0;
+// A Broyden search whose solution fails the finite-difference check goes on at most this often.
+constexpr int kMaxBroydenRestarts = 2;
 
 double number(const nlohmann::json& j, const std::string& key) {
   if (!j.is_object() || !j.contains(key) || !j[key].is_number()) return kNaN;
@@ -81,6 +83,20 @@ struct ResidualSlot {
   double dem = 0, dem_error = 0;
 };
 
+// (J^T J)^-1, the covariance of weighted least squares; empty when J^T J is singular.
+std::optional<Eigen::MatrixXd> normal_inverse(const Eigen::MatrixXd& J) {
+  Eigen::FullPivLU<Eigen::MatrixXd> lu(J.transpose() * J);
+  if (!lu.isInvertible()) return std::nullopt;
+  return Eigen::MatrixXd(lu.inverse());
+}
+
+// A Jacobian of the residuals in p, where it was taken and how.
+struct JacobianState {
+  std::vector<double> p, f;
+  Eigen::MatrixXd J;
+  bool finite_difference = false;
+};
+
 struct ContinuumError {
   double value = kNaN;
   std::string source = "none";
@@ -106,6 +122,8 @@ class Calibration {
   std::vector<std::map<std::string, ContinuumError>> cont_error_;
   std::map<std::string, ContinuumError> k_error_;  // per K slot name "K_base@D"
   std::vector<double> current_f_;  // residuals at the current iterate
+  std::optional<JacobianState> jac_;  // the last Jacobian handed to GSL
+  std::vector<double> x0_, p0_;       // the start in GSL's coordinates and in p (p_of)
   std::exception_ptr pending_;     // an exception caught inside a GSL callback
 
   void say(const std::string& line) const {
@@ -124,6 +142,9 @@ class Calibration {
   double k_of(const ResidualSlot& s, const std::vector<PointSolution>& sol, double* err) const;
   std::vector<double> p_of(const gsl_vector* x) const;
   std::vector<std::vector<double>> jacobian_p(const std::vector<double>& p, const std::vector<double>& f0);
+  // The Jacobian at p (residuals f there): the last one when taken at p, else Broyden's update of
+  // it (jacobian = "broyden", and finite_difference not required), else forward differences.
+  const Eigen::MatrixXd& jacobian_at(const std::vector<double>& p, const std::vector<double>& f, bool finite_difference);
   DischargeEvaluation evaluation(const std::vector<PointSolution>& sol, double cell_size) const;
   std::string parameters_text(const std::vector<double>& p) const;
 
@@ -425,6 +446,9 @@ std::vector<double> Calibration::residuals(const std::vector<PointSolution>& sol
 }
 
 std::vector<double> Calibration::p_of(const gsl_vector* x) const {
+  bool at_start = x->size == x0_.size();
+  for (std::size_t j = 0; at_start && j < x0_.size(); ++j) at_start = gsl_vector_get(x, j) == x0_[j];
+  if (at_start) return p0_;
   std::vector<double> p(o_.free.size());
   for (std::size_t j = 0; j < p.size(); ++j) p[j] = to_p(gsl_vector_get(x, j), o_.free[j]);
   return p;
@@ -470,6 +494,42 @@ std::vector<std::vector<double>> Calibration::jacobian_p(const std::vector<doubl
   return J;
 }
 
+const Eigen::MatrixXd& Calibration::jacobian_at(const std::vector<double>& p, const std::vector<double>& f,
+                                               bool finite_difference) {
+  const auto np = static_cast<Eigen::Index>(p.size()), nf = static_cast<Eigen::Index>(f.size());
+  if (jac_ && jac_->p == p && (jac_->finite_difference || !finite_difference)) return jac_->J;
+  if (!finite_difference && o_.jacobian == "broyden" && jac_) {
+    // Broyden's ("good") update J + (y - J s) s^T W / (s^T W s), s the step, y the change of the
+    // residuals, W = diag(1 / range^2): the least change of J, measured in range-scaled
+    // coordinates, that maps the step to the observed change.
+    Eigen::VectorXd step(np), w(np), y(nf);
+    for (Eigen::Index j = 0; j < np; ++j) {
+      const auto& fp = o_.free[static_cast<std::size_t>(j)];
+      step(j) = p[static_cast<std::size_t>(j)] - jac_->p[static_cast<std::size_t>(j)];
+      w(j) = 1.0 / ((fp.upper - fp.lower) * (fp.upper - fp.lower));
+    }
+    for (Eigen::Index i = 0; i < nf; ++i) y(i) = f[static_cast<std::size_t>(i)] - jac_->f[static_cast<std::size_t>(i)];
+    const Eigen::VectorXd ws = w.cwiseProduct(step);
+    const double norm = step.dot(ws);
+    if (norm > 0) {
+      jac_->J += (y - jac_->J * step) * ws.transpose() / norm;
+      jac_->p = p;
+      jac_->f = f;
+      jac_->finite_difference = false;
+      ++r_.jacobians_broyden;
+      say("calibrate: Jacobian at " + parameters_text(p) + " by Broyden's update (no solves)");
+      return jac_->J;
+    }
+  }
+  const auto Jp = jacobian_p(p, f);
+  JacobianState s{p, f, Eigen::MatrixXd(nf, np), true};
+  for (Eigen::Index i = 0; i < nf; ++i)
+    for (Eigen::Index j = 0; j < np; ++j) s.J(i, j) = Jp[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+  jac_ = std::move(s);
+  ++r_.jacobians_fd;
+  return jac_->J;
+}
+
 int f_callback(const gsl_vector* x, void* data, gsl_vector* f) {
   auto& self = *static_cast<Calibration*>(data);
   try {
@@ -504,10 +564,11 @@ int df_callback(const gsl_vector* x, void* data, gsl_matrix* J) {
     const auto sol = self.solve_sets({p}, self.o_.search_cell_size, false, ok);
     if (!ok[0]) throw SolveFailed("the Jacobian's point " + self.parameters_text(p) + " is outside the model's domain");
     const auto f0 = self.residuals(sol[0], nullptr);
-    const auto Jp = self.jacobian_p(p, f0);
+    const Eigen::MatrixXd& Jp = self.jacobian_at(p, f0, false);
     for (std::size_t i = 0; i < f0.size(); ++i)
       for (std::size_t j = 0; j < p.size(); ++j)
-        gsl_matrix_set(J, i, j, Jp[i][j] * dp_dx(gsl_vector_get(x, j), self.o_.free[j]));
+        gsl_matrix_set(J, i, j,
+                       Jp(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) * dp_dx(gsl_vector_get(x, j), self.o_.free[j]));
     return GSL_SUCCESS;
   } catch (...) {
     self.pending_ = std::current_exception();
@@ -529,6 +590,11 @@ DischargeCalibrationResult Calibration::run() {
   const std::size_t np = o_.free.size();
   std::vector<double> p0(np);
   for (std::size_t j = 0; j < np; ++j) p0[j] = o_.free[j].start;
+  // GSL sees the start as x0 = x(p0), whose round trip p(x0) can differ from p0 by an ulp: another
+  // case (cache key), which would solve every point of the start again; p_of maps x0 back to p0.
+  x0_.resize(np);
+  for (std::size_t j = 0; j < np; ++j) x0_[j] = to_x(p0[j], o_.free[j]);
+  p0_ = p0;
   say("calibrate: model " + o_.model + ", " + std::to_string(points_.size()) + " point(s), start " +
       parameters_text(p0) + " (" + o_.start_source + ")");
   try {
@@ -571,105 +637,141 @@ DischargeCalibrationResult Calibration::run() {
     std::unique_ptr<gsl_multifit_nlinear_workspace, void (*)(gsl_multifit_nlinear_workspace*)> w(
         gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &params, slots_.size(), np), gsl_multifit_nlinear_free);
     std::unique_ptr<gsl_vector, void (*)(gsl_vector*)> x(gsl_vector_alloc(np), gsl_vector_free);
-    for (std::size_t j = 0; j < np; ++j) gsl_vector_set(x.get(), j, to_x(p0[j], o_.free[j]));
+    for (std::size_t j = 0; j < np; ++j) gsl_vector_set(x.get(), j, x0_[j]);
     auto rethrow = [&](int status, const char* what) {
       if (pending_) std::rethrow_exception(std::exchange(pending_, nullptr));
       if (status) throw SolveFailed(std::string(what) + ": " + gsl_strerror(status));
     };
-    rethrow(gsl_multifit_nlinear_init(x.get(), &fdf, w.get()), "gsl_multifit_nlinear_init");
     double chi2 = 0;
     for (double v : current_f_) chi2 += v * v;
     say("calibrate: iteration 0: " + parameters_text(p0) + "; chi2 " + short_number(chi2) + " (" +
         std::to_string(slots_.size()) + " residuals)");
     int info = 0;
     std::vector<double> p_last = p0;
-    for (int it = 1; it <= o_.max_iterations; ++it) {
-      const int status = gsl_multifit_nlinear_iterate(w.get());
-      if (pending_) std::rethrow_exception(std::exchange(pending_, nullptr));
-      r_.iterations = it;
-      const gsl_vector* fcur = gsl_multifit_nlinear_residual(w.get());
-      for (std::size_t i = 0; i < current_f_.size(); ++i) current_f_[i] = gsl_vector_get(fcur, i);
-      chi2 = 0;
-      for (double v : current_f_) chi2 += v * v;
-      const auto p = p_of(gsl_multifit_nlinear_position(w.get()));
-      say("calibrate: iteration " + std::to_string(it) + ": " + parameters_text(p) + "; chi2 " + short_number(chi2) +
-          "; solves " + std::to_string(r_.solves_made) + " made, " + std::to_string(r_.solves_cached) + " cached");
-      if (status == GSL_ENOPROG) {  // no step reduces chi2 any more: a minimum to the solver's precision
-        r_.converged = true;
-        r_.gsl_reason = "no further progress (the trust region found no step that lowers chi2)";
-        break;
-      }
-      if (status) {
-        r_.gsl_reason = gsl_strerror(status);
-        break;
-      }
-      // Converged when the last step moved no parameter by more than x_tolerance of its bounds'
-      // range (GSL's own xtol is relative to |x|, which is near 0 at mid-range), or GSL's
-      // gradient test holds.
-      double moved = 0;
-      for (std::size_t j = 0; j < np; ++j)
-        moved = std::max(moved, std::abs(p[j] - p_last[j]) / (o_.free[j].upper - o_.free[j].lower));
-      const bool accepted = p != p_last;
-      // The step against the parameters' statistical precision: sigma_x from (J^T J)^-1 of GSL's
-      // Jacobian at the new iterate (x coordinates, as the step).
-      bool below_sigma = accepted;
-      {
-        const gsl_matrix* Jx = gsl_multifit_nlinear_jac(w.get());
-        Eigen::MatrixXd J(static_cast<Eigen::Index>(Jx->size1), static_cast<Eigen::Index>(np));
-        for (std::size_t i = 0; i < Jx->size1; ++i)
-          for (std::size_t j = 0; j < np; ++j)
-            J(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = gsl_matrix_get(Jx, i, j);
-        Eigen::FullPivLU<Eigen::MatrixXd> lu(J.transpose() * J);
-        const gsl_vector* xn = gsl_multifit_nlinear_position(w.get());
-        if (!lu.isInvertible()) below_sigma = false;
-        else {
-          const Eigen::MatrixXd C = lu.inverse();
-          for (std::size_t j = 0; j < np; ++j) {
+    int it = 0;
+    std::optional<Eigen::MatrixXd> C;  // the covariance at the solution, in p
+    for (int round = 0;; ++round) {
+      // (Re)started at x: GSL evaluates f and the Jacobian there (both known after a restart).
+      rethrow(gsl_multifit_nlinear_init(x.get(), &fdf, w.get()), "gsl_multifit_nlinear_init");
+      while (it < o_.max_iterations) {
+        ++it;
+        const int status = gsl_multifit_nlinear_iterate(w.get());
+        if (pending_) std::rethrow_exception(std::exchange(pending_, nullptr));
+        r_.iterations = it;
+        const gsl_vector* fcur = gsl_multifit_nlinear_residual(w.get());
+        for (std::size_t i = 0; i < current_f_.size(); ++i) current_f_[i] = gsl_vector_get(fcur, i);
+        chi2 = 0;
+        for (double v : current_f_) chi2 += v * v;
+        const auto p = p_of(gsl_multifit_nlinear_position(w.get()));
+        say("calibrate: iteration " + std::to_string(it) + ": " + parameters_text(p) + "; chi2 " + short_number(chi2) +
+            "; solves " + std::to_string(r_.solves_made) + " made, " + std::to_string(r_.solves_cached) + " cached");
+        if (status == GSL_ENOPROG) {  // no step reduces chi2 any more: a minimum to the solver's precision
+          r_.converged = true;
+          r_.gsl_reason = "no further progress (the trust region found no step that lowers chi2)";
+          break;
+        }
+        if (status) {
+          r_.gsl_reason = gsl_strerror(status);
+          break;
+        }
+        // Converged when the last step moved no parameter by more than x_tolerance of its bounds'
+        // range (GSL's own xtol is relative to |x|, which is near 0 at mid-range), or GSL's
+        // gradient test holds.
+        double moved = 0;
+        for (std::size_t j = 0; j < np; ++j)
+          moved = std::max(moved, std::abs(p[j] - p_last[j]) / (o_.free[j].upper - o_.free[j].lower));
+        const bool accepted = p != p_last;
+        // The step against the parameters' statistical precision: sigma_x from (J^T J)^-1 of GSL's
+        // Jacobian at the new iterate (x coordinates, as the step).
+        bool below_sigma = accepted;
+        {
+          const gsl_matrix* Jx = gsl_multifit_nlinear_jac(w.get());
+          Eigen::MatrixXd J(static_cast<Eigen::Index>(Jx->size1), static_cast<Eigen::Index>(np));
+          for (std::size_t i = 0; i < Jx->size1; ++i)
+            for (std::size_t j = 0; j < np; ++j)
+              J(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = gsl_matrix_get(Jx, i, j);
+          const auto Cx = normal_inverse(J);
+          const gsl_vector* xn = gsl_multifit_nlinear_position(w.get());
+          if (!Cx) below_sigma = false;
+          for (std::size_t j = 0; j < np && Cx; ++j) {
             const double dx = std::abs(gsl_vector_get(xn, j) - to_x(p_last[j], o_.free[j]));
-            below_sigma = below_sigma && dx < o_.sigma_tolerance * std::sqrt(std::abs(C(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(j))));
+            const auto jj = static_cast<Eigen::Index>(j);
+            below_sigma = below_sigma && dx < o_.sigma_tolerance * std::sqrt(std::abs((*Cx)(jj, jj)));
           }
         }
+        p_last = p;
+        if (accepted && (moved < o_.x_tolerance || below_sigma)) {
+          r_.converged = true;
+          r_.gsl_reason = moved < o_.x_tolerance
+                              ? "small step (below " + short_number(o_.x_tolerance) + " of every parameter's range)"
+                              : "small step (below " + short_number(o_.sigma_tolerance) + " standard errors in every parameter)";
+          break;
+        }
+        if (gsl_multifit_nlinear_test(1e-12, 1e-8, 0.0, &info, w.get()) == GSL_SUCCESS && info == 2) {
+          r_.converged = true;
+          r_.gsl_reason = "small gradient (gtol)";
+          break;
+        }
       }
-      p_last = p;
-      if (accepted && (moved < o_.x_tolerance || below_sigma)) {
-        r_.converged = true;
-        r_.gsl_reason = moved < o_.x_tolerance
-                            ? "small step (below " + short_number(o_.x_tolerance) + " of every parameter's range)"
-                            : "small step (below " + short_number(o_.sigma_tolerance) + " standard errors in every parameter)";
-        break;
-      }
-      if (gsl_multifit_nlinear_test(1e-12, 1e-8, 0.0, &info, w.get()) == GSL_SUCCESS && info == 2) {
-        r_.converged = true;
-        r_.gsl_reason = "small gradient (gtol)";
-        break;
-      }
-    }
-    if (!r_.converged && r_.gsl_reason.empty()) r_.gsl_reason = "reached --max-iterations";
+      if (!r_.converged && r_.gsl_reason.empty()) r_.gsl_reason = "reached --max-iterations";
 
-    const auto p = p_of(gsl_multifit_nlinear_position(w.get()));
+      // The covariance in p: (J_p^T J_p)^-1 of a finite-difference Jacobian at the solution (the
+      // residuals are already weighted), never of a Broyden update.
+      gsl_vector_memcpy(x.get(), gsl_multifit_nlinear_position(w.get()));
+      const auto p = p_of(x.get());
+      const auto fin = solve_sets({p}, o_.search_cell_size, false, ok);
+      const auto f_final = residuals(fin[0], nullptr);
+      const bool was_fd = jac_ && jac_->p == p && jac_->finite_difference;
+      const Eigen::MatrixXd& J = jacobian_at(p, f_final, true);
+      C = normal_inverse(J);
+      if (!r_.converged || was_fd || !C || o_.jacobian != "broyden") break;
+      // A solution found on updated Jacobians: is it one on the finite-difference Jacobian too?
+      // Its Gauss-Newton step (J^T J)^-1 J^T f must pass the convergence test.
+      Eigen::VectorXd f(static_cast<Eigen::Index>(f_final.size()));
+      for (std::size_t i = 0; i < f_final.size(); ++i) f(static_cast<Eigen::Index>(i)) = f_final[i];
+      const Eigen::VectorXd step = -(*C) * (J.transpose() * f);
+      double worst = 0;  // the step in units of the convergence test's threshold
+      for (std::size_t j = 0; j < np; ++j) {
+        const auto jj = static_cast<Eigen::Index>(j);
+        const double range = o_.free[j].upper - o_.free[j].lower;
+        worst = std::max(worst, std::min(std::abs(step(jj)) / (o_.sigma_tolerance * std::sqrt(std::abs((*C)(jj, jj)))),
+                                         std::abs(step(jj)) / (o_.x_tolerance * range)));
+      }
+      if (worst <= 1) {
+        say("calibrate: the finite-difference Jacobian at " + parameters_text(p) + " confirms the solution");
+        break;
+      }
+      if (round >= kMaxBroydenRestarts || it >= o_.max_iterations) {
+        r_.converged = false;
+        r_.gsl_reason = "the finite-difference Jacobian at the solution of the Broyden search still asks for a step " +
+                        short_number(worst) + " times the convergence test's";
+        break;
+      }
+      ++r_.broyden_restarts;
+      say("calibrate: the finite-difference Jacobian at " + parameters_text(p) + " asks for a step " + short_number(worst) +
+          " times the convergence test's; the search goes on from there");
+      r_.converged = false;
+      r_.gsl_reason.clear();
+      current_f_ = f_final;
+      p_last = p;
+    }
+
+    const auto p = p_of(x.get());
     r_.value = p;
-    // The covariance in p: (J_p^T J_p)^-1 at the solution (the residuals are already weighted).
     const auto fin = solve_sets({p}, o_.search_cell_size, false, ok);
-    const auto f_final = residuals(fin[0], nullptr);
-    const auto Jp = jacobian_p(p, f_final);
-    Eigen::MatrixXd J(static_cast<Eigen::Index>(Jp.size()), static_cast<Eigen::Index>(np));
-    for (std::size_t i = 0; i < Jp.size(); ++i)
-      for (std::size_t j = 0; j < np; ++j) J(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = Jp[i][j];
-    const Eigen::MatrixXd JtJ = J.transpose() * J;
-    Eigen::FullPivLU<Eigen::MatrixXd> lu(JtJ);
-    const bool invertible = lu.isInvertible();
-    const Eigen::MatrixXd C = invertible ? Eigen::MatrixXd(lu.inverse()) : Eigen::MatrixXd::Constant(np, np, kNaN);
+    const bool invertible = C.has_value();
+    if (!invertible) C = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(np), static_cast<Eigen::Index>(np), kNaN);
     r_.covariance.assign(np, std::vector<double>(np));
     r_.correlation.assign(np, std::vector<double>(np));
     r_.error.resize(np);
     r_.at_bound.resize(np);
     for (std::size_t a = 0; a < np; ++a) {
       const auto ia = static_cast<Eigen::Index>(a);
-      r_.error[a] = C(ia, ia) >= 0 ? std::sqrt(C(ia, ia)) : kNaN;
+      r_.error[a] = (*C)(ia, ia) >= 0 ? std::sqrt((*C)(ia, ia)) : kNaN;
       for (std::size_t b = 0; b < np; ++b) {
         const auto ib = static_cast<Eigen::Index>(b);
-        r_.covariance[a][b] = C(ia, ib);
-        r_.correlation[a][b] = C(ia, ib) / std::sqrt(C(ia, ia) * C(ib, ib));
+        r_.covariance[a][b] = (*C)(ia, ib);
+        r_.correlation[a][b] = (*C)(ia, ib) / std::sqrt((*C)(ia, ia) * (*C)(ib, ib));
       }
       const auto& f = o_.free[a];
       const double tol = kAtBoundFraction * (f.upper - f.lower);
@@ -807,6 +909,8 @@ std::string solve_cache_key(const Case& c, bool grid_error) {
 DischargeCalibrationResult calibrate_discharge(const std::vector<DischargePoint>& points,
                                                const DischargeCalibrationOptions& options, const BatchSolver& solve) {
   if (options.free.empty()) throw CaseError("command line", "--free", "no free parameter");
+  if (options.jacobian != "broyden" && options.jacobian != "fd")
+    throw CaseError("command line", "--jacobian", "'" + options.jacobian + "' is neither broyden nor fd");
   for (const auto& t : options.targets)
     if (std::find(discharge_target_names().begin(), discharge_target_names().end(), t) == discharge_target_names().end())
       throw CaseError("command line", "--targets", "unknown target '" + t + "' (m_f, sigma_base, sigma_t, y_t, K)");
@@ -902,6 +1006,10 @@ nlohmann::json discharge_calibration_json(const DischargeCalibrationResult& r, c
   j["iterations"] = r.iterations;
   j["converged"] = r.converged;
   j["gsl_reason"] = r.gsl_reason;
+  j["jacobian"] = {{"method", o.jacobian},
+                   {"finite_difference", r.jacobians_fd},
+                   {"broyden_updates", r.jacobians_broyden},
+                   {"restarts_after_check", r.broyden_restarts}};
   j["start"] = evaluation_json(r.start, np, points);
   j["search"] = evaluation_json(r.search, np, points);
   j["final"] = evaluation_json(r.final_grid, np, points);

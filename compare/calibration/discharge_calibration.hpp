@@ -16,6 +16,12 @@
 // coordinates x with p = lo + (hi - lo) (1 + sin x) / 2 (the bounds lo < p < hi hold for every
 // x), the Jacobian by forward differences in p (step relative_step * max(|p|, (hi - lo) / 10)),
 // every perturbed point of one Jacobian solved as one batch so that the solver can spread them.
+// With jacobian = "broyden" (the default) only the start's Jacobian is a finite difference; at
+// each later accepted step it is Broyden's rank-one update from the step and the change of the
+// residuals (no solves), in coordinates scaled by each parameter's range. A search that converges
+// on updated Jacobians is checked with a finite-difference Jacobian at its solution: when that
+// Jacobian's Gauss-Newton step is still above the convergence test, the search goes on from
+// there with it (at most twice).
 // A trial parameter set outside the model's domain (a CaseError when the case is validated, e.g.
 // mu_2 <= mu_s) is given the residuals of the current iterate times 10, which the trust region
 // rejects (the step shrinks); so is a trial the continuum cannot solve. Converged when a step moves
@@ -102,6 +108,7 @@ struct DischargeCalibrationOptions {
   std::string start_source = "the case's [rheology]";
   double search_cell_size = 0;                    // 0 = each point's continuum.cell_size
   int max_iterations = 20;
+  std::string jacobian = "broyden";               // "broyden" or "fd" (a finite difference at every accepted step)
   double relative_step = 0.01;                    // forward-difference step, see above
   double x_tolerance = 1e-3;                      // converged: a step below this of every range,
   double sigma_tolerance = 0.1;                   // or below this many standard errors in every parameter
@@ -147,6 +154,8 @@ struct DischargeCalibrationResult {
   };
   std::vector<SolveRecord> solves;
   std::size_t solves_made = 0, solves_cached = 0;
+  int jacobians_fd = 0, jacobians_broyden = 0;  // finite-difference Jacobians and Broyden updates used
+  int broyden_restarts = 0;  // searches continued after the finite-difference check of a Broyden solution
 };
 
 // Runs the calibration. Throws CaseError for invalid options (a target unknown or impossible for

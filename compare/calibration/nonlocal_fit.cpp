@@ -164,17 +164,6 @@ std::vector<FluidityCells> perturbed(const std::vector<FluidityCells>& sets, std
 
 }  // namespace
 
-double nonlocal_local_fluidity(double mu, double p, double mu_s, double b) {
-  if (!(p > 0) || !(mu > mu_s)) return 0.0;
-  return std::sqrt(p) * (mu - mu_s) / (b * mu);
-}
-
-double nonlocal_cooperativity_length(double mu, double mu_s, double A, double xi_max) {
-  const double dmu = std::abs(mu - mu_s);
-  if (!(dmu > 0)) return xi_max;
-  return std::min(A / std::sqrt(dmu), xi_max);
-}
-
 FluidityCells fluidity_cells(const CellFields& c) {
   FluidityCells f;
   f.grid = c.grid;

@@ -64,12 +64,14 @@
 
 #include "compare/calibration/cell_selection.hpp"
 #include "compare/fits/fits.hpp"
+#include "continuum/nonlocal_law.hpp"
 
 namespace silo {
 
-// The continuum's pointwise definitions (rheology_nonlocal.cpp), d = rho = 1, p_min not applied.
-double nonlocal_local_fluidity(double mu, double p, double mu_s, double b);
-double nonlocal_cooperativity_length(double mu, double mu_s, double A, double xi_max);
+// The continuum's pointwise definitions (continuum/nonlocal_law.hpp), used at d = rho = 1 without
+// the continuum's p_min.
+using continuum::nonlocal_cooperativity_length;
+using continuum::nonlocal_local_fluidity;
 
 // One fields grid: g = gammadot / mu with the inputs' errors, and which cells are centres and
 // which may be neighbours. All arrays grid.size() long.

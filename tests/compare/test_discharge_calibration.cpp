@@ -90,6 +90,11 @@ TEST(DischargeCalibration, RecoversKnownParametersWithinTheirStandardErrors) {
   EXPECT_LT(std::abs(r.value[1] - kTrueMu2), 0.1 * r.error[1]) << r.value[1] << " +- " << r.error[1];
   EXPECT_LT(r.final_grid.chi2, 1.0);  // the minimum is 0: within one sigma of it
   EXPECT_EQ(r.dof, 1u);
+  // The start is solved once per point (GSL's first evaluation there comes from the cache).
+  int start_solves = 0;
+  for (const auto& s : r.solves)
+    if (!s.cached && s.parameters == std::vector<double>{0.2, 0.9}) ++start_solves;
+  EXPECT_EQ(start_solves, 3);
   // The errors against (J^T J)^-1 with J from the model's exact derivatives at the truth: the
   // forward differences (step 1 % of the parameter) are accurate to O(step) = a few per cent.
   Eigen::Matrix<double, 3, 2> J;
@@ -105,6 +110,29 @@ TEST(DischargeCalibration, RecoversKnownParametersWithinTheirStandardErrors) {
   EXPECT_NEAR(r.correlation[0][1], C(0, 1) / std::sqrt(C(0, 0) * C(1, 1)), 0.01);
   EXPECT_NEAR(r.correlation[0][1], r.correlation[1][0], 1e-12);
   EXPECT_NEAR(r.correlation[0][0], 1.0, 1e-12);
+}
+
+TEST(DischargeCalibration, BroydenUpdatesReachTheFiniteDifferenceSolutionWithFewerSolves) {
+  Counter nb, nf;
+  auto ob = options(0.2, 0.9), of = ob;
+  of.jacobian = "fd";
+  const auto rb = calibrate_discharge(points({6, 9, 14}), ob, analytic(nb));
+  const auto rf = calibrate_discharge(points({6, 9, 14}), of, analytic(nf));
+  ASSERT_EQ(rb.status, "ok") << rb.message;
+  ASSERT_EQ(rf.status, "ok") << rf.message;
+  // Both stop within the convergence test's 0.1 standard errors of the truth (noise-free data).
+  for (std::size_t j = 0; j < 2; ++j) {
+    const double truth = j == 0 ? kTrueMuS : kTrueMu2;
+    EXPECT_LT(std::abs(rb.value[j] - truth), 0.1 * rb.error[j]) << j;
+    EXPECT_LT(std::abs(rf.value[j] - truth), 0.1 * rf.error[j]) << j;
+    // The errors come from a finite-difference Jacobian at each solution: equal to O(step) = 1 %.
+    EXPECT_NEAR(rb.error[j], rf.error[j], 0.02 * rf.error[j]) << j;
+  }
+  EXPECT_GE(rb.jacobians_broyden, 1);
+  EXPECT_EQ(rf.jacobians_broyden, 0);
+  // One finite-difference Jacobian at the start and one at the solution (plus any restart's).
+  EXPECT_EQ(rb.jacobians_fd, 2 + rb.broyden_restarts);
+  EXPECT_LT(rb.solves_made, rf.solves_made) << "Broyden " << rb.solves_made << ", finite differences " << rf.solves_made;
 }
 
 TEST(DischargeCalibration, ResidualsAreWeightedByBothSidesErrors) {
