@@ -21,6 +21,7 @@
 
 #include <toml++/toml.h>
 
+#include "compare/calibration/calibration_consistency.hpp"
 #include "compare/calibration/discharge_calibration.hpp"
 #include "compare/calibration/verdict.hpp"
 #include "compare/case/case_file.hpp"
@@ -276,7 +277,19 @@ DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s
   const silo::BatchSolver batch = [&](const std::vector<silo::SolveRequest>& r) { return solver(r); };
   const silo::DischargeCalibrationResult r = silo::calibrate_discharge(points, o, batch);
   if (s.rank == 0) {
-    silo::write_file_atomically(out / "discharge.json", silo::discharge_calibration_json(r, o, points).dump(1) + "\n");
+    nlohmann::json dj = silo::discharge_calibration_json(r, o, points);
+    // Beside the model's cell calibration, when there is one (issue 10 item 2).
+    const fs::path cells_file = out / "cells" / "calibration.json";
+    nlohmann::json cells = nullptr;
+    if (fs::exists(cells_file)) {
+      try {
+        cells = silo::read_json_file(cells_file);
+      } catch (const std::exception& e) {
+        std::cerr << "calibrate: " << e.what() << " (not compared with the discharge calibration)\n";
+      }
+    }
+    dj["cell_consistency"] = silo::cell_discharge_consistency(cells, cells_file, r, o);
+    silo::write_file_atomically(out / "discharge.json", dj.dump(1) + "\n");
     if (!r.value.empty()) silo::write_file_atomically(out / "rheology.toml", silo::discharge_rheology_toml(r, o, points));
     // The verdict over every model run of DIR, this calibration included.
     std::vector<fs::path> dirs;
@@ -284,6 +297,12 @@ DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s
     const auto v = silo::write_verdict(dir, dirs);
     std::cout << "verdict (" << (dir / "compare" / "summary.json").string() << "), ranked by chi2 per term:";
     for (const auto& label : v["ranking"]) std::cout << "\n  " << label.get<std::string>();
+    std::cout << "\n";
+    const auto& cc = dj["cell_consistency"];
+    std::cout << "cell against discharge calibration: " << cc.value("status", std::string());
+    for (const auto& q : cc["parameters"])
+      if (q["z"].is_number())
+        std::cout << "; " << q["key"].get<std::string>() << " z = " << q["z"].get<double>();
     std::cout << "\n";
     std::cout << "calibrate " << o.model << " (discharge, " << r.n_residuals << " residuals): ";
     for (std::size_t j = 0; j < r.value.size(); ++j)

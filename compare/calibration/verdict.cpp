@@ -244,12 +244,33 @@ std::vector<NullReason> verdict_null_reasons(const std::string& prefix) {
           {prefix + "runs*.chi2_per_term", "no quantity has both sides and a combined error"},
           {prefix + "runs*.fits.*", "the fit could not be made on one side (a single point, or see compare/fits.json)"},
           {prefix + "runs*.points*", "the side has no value there: see that side's summary warnings"},
-          {prefix + "runs*.parameters*", "not recorded by the run's summary"}};
+          {prefix + "runs*.parameters*", "not recorded by the run's summary"},
+          {prefix + "calibration_consistency*.largest_abs_z", "nothing was compared (its reason says why)"},
+          {prefix + "calibration_consistency*.parameters*",
+           "one of the calibrations has no value or standard error for the parameter (see its calibration file)"}};
+}
+
+nlohmann::json calibration_consistency(const fs::path& dir) {
+  std::vector<std::pair<std::string, nlohmann::json>> found;
+  const fs::path cal = dir / "calibration";
+  if (fs::is_directory(cal))
+    for (const auto& e : fs::directory_iterator(cal)) {
+      const nlohmann::json j = read_if(e.path() / "discharge.json");
+      if (!j.is_object() || !j.contains("cell_consistency")) continue;
+      nlohmann::json c = j["cell_consistency"];
+      c["model"] = j.value("model", e.path().filename().string());
+      found.emplace_back(c["model"].get<std::string>(), std::move(c));
+    }
+  std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  nlohmann::json out = nlohmann::json::array();
+  for (auto& [model, c] : found) out.push_back(std::move(c));
+  return out;
 }
 
 nlohmann::json write_verdict(const fs::path& dir, const std::vector<fs::path>& point_dirs) {
   const auto runs = find_verdict_runs(dir, point_dirs);
-  const nlohmann::json v = verdict_json(point_dirs, runs);
+  nlohmann::json v = verdict_json(point_dirs, runs);
+  v["calibration_consistency"] = calibration_consistency(dir);
   const fs::path f = dir / "compare" / "summary.json";
   nlohmann::json s = fs::exists(f) ? read_json_file(f) : nlohmann::json::object();
   s["verdict"] = v;

@@ -52,8 +52,12 @@ nlohmann::json verdict_json(const std::vector<std::filesystem::path>& point_dirs
 // `prefix` ("verdict." in compare/summary.json; "" for the verdict alone).
 std::vector<NullReason> verdict_null_reasons(const std::string& prefix);
 
+// The `cell_consistency` of every DIR/calibration/MODEL/discharge.json (the cell calibration
+// against the discharge calibration, calibration_consistency.hpp), each with its `model`, by model.
+nlohmann::json calibration_consistency(const std::filesystem::path& dir);
+
 // Builds the verdict of DIR and writes it into DIR/compare/summary.json under "verdict" (the file
-// created when absent, atomically). Returns the verdict.
+// created when absent, atomically), with `calibration_consistency` above. Returns the verdict.
 nlohmann::json write_verdict(const std::filesystem::path& dir, const std::vector<std::filesystem::path>& point_dirs);
 
 }  // namespace silo

@@ -407,6 +407,20 @@ def verdict_section(compare: dict | None, figdir: Path, notes: list[str], h: str
     out += ["<details><summary>Every point of every run</summary>",
             table(["run", "point", "quantity", "DEM", "continuum (± discretisation error)", "ratio", "agree"],
                   prows, left=3), "</details>"]
+    crows = []
+    for c in v.get("calibration_consistency", []):
+        params = c.get("parameters") or []
+        if not params:
+            crows.append([c.get("model", ""), c.get("status", ""), "-", "-", "-", "-", c.get("reason", "")])
+        for q in params:
+            crows.append([c.get("model", ""), c.get("status", ""), q.get("key", ""),
+                          fmt_pm(num(q.get("cells")), num(q.get("cells_stderr"))),
+                          fmt_pm(num(q.get("discharge")), num(q.get("discharge_stderr"))),
+                          fmt_num(num(q.get("z"))), c.get("reason", "")])
+    if crows:
+        criterion = next((c.get("criterion", "") for c in v["calibration_consistency"]), "")
+        out += [f"<p>Cell calibration against discharge calibration of each model ({esc(criterion)}):</p>",
+                table(["model", "status", "parameter", "cells", "discharge", "z", "note"], crows, left=3)]
     figs, skipped = verdict_figures.verdict_figure(v, figdir)
     notes.extend(skipped)
     out += [embed(f) for f in figs]

@@ -8,12 +8,14 @@
 #include <Eigen/Dense>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <iostream>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
 
+#include "compare/calibration/calibration_consistency.hpp"
 #include "compare/calibration/discharge_calibration.hpp"
 #include "compare/case/case_file.hpp"
 
@@ -30,7 +32,9 @@ std::vector<DischargePoint> points(std::vector<double> orifices) {
   std::vector<DischargePoint> out;
   for (double D : orifices) {
     DischargePoint p;
-    p.name = "D" + std::to_string(static_cast<int>(D));
+    char name[16];  // (not "D" + std::to_string: g++ 12's -Wrestrict false positive)
+    std::snprintf(name, sizeof name, "D%d", static_cast<int>(D));
+    p.name = name;
     p.dir = p.name;
     p.c = parse_case("[silo]\nwidth = 40.0\nfill_height = 20.0\norifice = " + std::to_string(D) +
                          "\n[rheology]\nmu_s = 0.3\nmu_2 = 0.7\n",
@@ -267,4 +271,51 @@ TEST(DischargeCalibration, CacheKeysAreStableAndSeeTheCase) {
   EXPECT_NE(solve_cache_key(a, false), solve_cache_key(b, false));
   EXPECT_NE(solve_cache_key(a, false), solve_cache_key(a, true));
   EXPECT_EQ(solve_cache_key(a, false).size(), 16u);
+}
+
+namespace {
+
+// A discharge result with mu_2 = value +- error, and a cell calibration with mu_2 0.70 +- 0.03
+// and I0 0.22 (held in the discharge search).
+DischargeCalibrationResult discharge_result(double value, double error) {
+  DischargeCalibrationResult r;
+  r.free = {{"rheology.mu_2", 0.61, 2.0, 0.7}};
+  r.value = {value};
+  r.error = {error};
+  return r;
+}
+
+nlohmann::json cells_json(bool ok) {
+  return {{"ok", ok},
+          {"message", ok ? "" : "A is barely constrained by the cells"},
+          {"parameters",
+           {{"rheology.mu_2", {{"value", 0.70}, {"stderr", 0.03}}}, {"rheology.I0", {{"value", 0.22}, {"stderr", 0.01}}}}}};
+}
+
+}  // namespace
+
+TEST(CalibrationConsistency, TheDifferenceInCombinedStandardErrorsDecides) {
+  DischargeCalibrationOptions o;
+  o.model = "mu_of_I";
+  o.fixed = {{"rheology.I0", 0.22}};
+  // z = (0.75 - 0.70) / sqrt(0.04^2 + 0.03^2) = 0.05 / 0.05 = 1: consistent.
+  auto c = cell_discharge_consistency(cells_json(true), "cells/calibration.json", discharge_result(0.75, 0.04), o);
+  EXPECT_EQ(c["status"], "consistent");
+  ASSERT_EQ(c["parameters"].size(), 1u);
+  EXPECT_NEAR(c["parameters"][0]["z"].get<double>(), 1.0, 1e-12);
+  EXPECT_NEAR(c["parameters"][0]["relative_difference"].get<double>(), 0.05 / 0.70, 1e-12);
+  EXPECT_EQ(c["held"], nlohmann::json::array({"rheology.I0"}));
+  // z = (1.0 - 0.7) / 0.05 = 6: inconsistent, and by how much.
+  c = cell_discharge_consistency(cells_json(true), "cells/calibration.json", discharge_result(1.0, 0.04), o);
+  EXPECT_EQ(c["status"], "inconsistent");
+  EXPECT_NEAR(c["largest_abs_z"].get<double>(), 6.0, 1e-12);
+  EXPECT_FALSE(c["parameters"][0]["consistent"].get<bool>());
+  // A failed cell calibration is compared all the same, and says it failed.
+  c = cell_discharge_consistency(cells_json(false), "cells/calibration.json", discharge_result(0.75, 0.04), o);
+  EXPECT_EQ(c["status"], "cell_calibration_failed");
+  EXPECT_NE(c["reason"].get<std::string>().find("barely constrained"), std::string::npos);
+  // No cell calibration: nothing compared, with the reason.
+  c = cell_discharge_consistency(nullptr, "cells/calibration.json", discharge_result(0.75, 0.04), o);
+  EXPECT_EQ(c["status"], "not_compared");
+  EXPECT_TRUE(c["largest_abs_z"].is_null());
 }

@@ -460,4 +460,11 @@ def verdict(points=((9.0, 250.0), (14.0, 250.0))):
             run("nonlocal (discharge-calibrated)", "discharge", 1.01, 90.0)]
     return {"criterion": "synthetic criterion", "goal_definition": "synthetic goal",
             "chi2_definition": "synthetic chi2", "runs": runs,
-            "ranking": ["nonlocal (discharge-calibrated)", "nonlocal (case parameters)"]}
+            "ranking": ["nonlocal (discharge-calibrated)", "nonlocal (case parameters)"],
+            "calibration_consistency": [
+                {"model": "nonlocal", "status": "inconsistent", "criterion": "synthetic consistency criterion",
+                 "cell_calibration": "calibration/nonlocal/cells/calibration.json", "largest_abs_z": 6.0,
+                 "held": [], "parameters": [{"key": "rheology.mu_2", "cells": 0.7, "cells_stderr": 0.03,
+                                             "discharge": 1.0, "discharge_stderr": 0.04, "difference": 0.3,
+                                             "relative_difference": 0.3 / 0.7, "z": 6.0,
+                                             "consistent": False}]}]}

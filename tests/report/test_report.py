@@ -332,6 +332,10 @@ class Checks(unittest.TestCase):
         self.assertLess(first, html.index("nonlocal (case parameters)"), "ranked order")
         self.assertIn("synthetic goal", html)
         self.assertIn("Every point of every run", html)
+        # The cell calibration beside the discharge calibration, with siloflow's z.
+        self.assertIn("synthetic consistency criterion", html)
+        m = re.search(r"<td[^>]*>rheology\.mu_2</td><td>0\.700 ± 0\.030</td><td>1\.000 ± 0\.040</td><td>6</td>", html)
+        self.assertIsNotNone(m, "the consistency row of mu_2")
         self.assertTrue((TMP / "full_verdict" / "figures" / "verdict_mass_flow_rate.png").exists())
         self.assertNotIn("Verdict", self.html(TMP / "full"))
         # The verdict is not a compared quantity of the top-level table.
