@@ -21,7 +21,8 @@ double number_at(const nlohmann::json& j, const char* key) {
 }  // namespace
 
 nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std::filesystem::path& cells_file,
-                                          const DischargeCalibrationResult& r, const DischargeCalibrationOptions& o) {
+                                          const std::vector<FittedParameter>& fitted, const std::string& why_none,
+                                          const std::map<std::string, double>& held) {
   nlohmann::json out = {{"criterion", "per free parameter z = (discharge - cells) / sqrt(stderr_discharge^2 + "
                                       "stderr_cells^2), the errors taken as independent; consistent when |z| <= 2"},
                         {"cell_calibration", cells_file.string()},
@@ -30,22 +31,22 @@ nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std
                         {"largest_abs_z", nullptr}};
   if (!cells.is_object() || !cells.contains("parameters") || !cells["parameters"].is_object()) {
     out["status"] = "not_compared";
-    out["reason"] = "no cell calibration of " + o.model + " (siloflow calibrate DIR --model " + o.model + ")";
+    out["reason"] = "no cell calibration (siloflow calibrate DIR --model MODEL)";
     return out;
   }
-  if (r.value.size() != r.free.size()) {
+  if (fitted.empty()) {
     out["status"] = "not_compared";
-    out["reason"] = "the discharge calibration has no parameters (" + r.status + ": " + r.message + ")";
+    out["reason"] = "the discharge calibration has no parameters (" + why_none + ")";
     return out;
   }
   const nlohmann::json& cp = cells["parameters"];
   double largest = -1;
   bool all_consistent = true;
-  for (std::size_t j = 0; j < r.free.size(); ++j) {
-    const std::string& key = r.free[j].key;
+  for (const auto& fp : fitted) {
+    const std::string& key = fp.key;
     if (!cp.contains(key)) continue;
     const double vc = number_at(cp[key], "value"), sc = number_at(cp[key], "stderr");
-    const double vd = r.value[j], sd = j < r.error.size() ? r.error[j] : kNaN;
+    const double vd = fp.value, sd = fp.stderr_;
     const double combined = std::hypot(std::isfinite(sc) ? sc : 0.0, std::isfinite(sd) ? sd : 0.0);
     const double z = combined > 0 && std::isfinite(vc) ? (vd - vc) / combined : kNaN;
     const bool consistent = std::isfinite(z) && std::abs(z) <= kConsistentZ;
@@ -61,7 +62,7 @@ nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std
                                  {"z", number_or_null(z)},
                                  {"consistent", consistent}});
   }
-  for (const auto& [key, v] : o.fixed)
+  for (const auto& [key, v] : held)
     if (cp.contains(key) && number_at(cp[key], "value") == v) out["held"].push_back(key);
   if (out["parameters"].empty()) {
     out["status"] = "not_compared";
@@ -77,6 +78,32 @@ nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std
     out["status"] = all_consistent ? "consistent" : "inconsistent";
   }
   return out;
+}
+
+nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std::filesystem::path& cells_file,
+                                          const DischargeCalibrationResult& r, const DischargeCalibrationOptions& o) {
+  std::vector<FittedParameter> fitted;
+  if (r.value.size() == r.free.size())
+    for (std::size_t j = 0; j < r.free.size(); ++j)
+      fitted.push_back({r.free[j].key, r.value[j], j < r.error.size() ? r.error[j] : kNaN});
+  return cell_discharge_consistency(cells, cells_file, fitted, r.status + ": " + r.message, o.fixed);
+}
+
+nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std::filesystem::path& cells_file,
+                                          const nlohmann::json& discharge) {
+  std::vector<FittedParameter> fitted;
+  // (named: items() of a temporary would dangle)
+  const nlohmann::json parameters = discharge.value("parameters", nlohmann::json::array());
+  const nlohmann::json fixed = discharge.value("fixed", nlohmann::json::object());
+  for (const auto& p : parameters)
+    if (p.is_object() && p.contains("key") && p["value"].is_number())
+      fitted.push_back({p["key"].get<std::string>(), p["value"].get<double>(), number_at(p, "stderr")});
+  std::map<std::string, double> held;
+  for (const auto& [k, v] : fixed.items())
+    if (v.is_number()) held[k] = v.get<double>();
+  return cell_discharge_consistency(cells, cells_file, fitted,
+                                    discharge.value("status", std::string("?")) + ": " + discharge.value("message", std::string()),
+                                    held);
 }
 
 }  // namespace silo

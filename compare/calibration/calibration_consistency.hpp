@@ -11,6 +11,9 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -18,13 +21,28 @@
 
 namespace silo {
 
+// One fitted parameter of a discharge calibration.
+struct FittedParameter {
+  std::string key;
+  double value = 0, stderr_ = 0;
+};
+
 // `cells`: the cell calibration's calibration.json (null when there is none); `cells_file` its path
-// (for the output). Returns discharge.json's `cell_consistency`: `status` ("consistent",
-// "inconsistent", "cell_calibration_failed" (compared all the same, its message in `reason`), or
-// "not_compared" with `reason`), `criterion`, `cell_calibration`, `largest_abs_z`, `parameters`
-// (per key: cells, cells_stderr, discharge, discharge_stderr, difference, relative_difference, z,
-// consistent), `held` (keys the discharge search held at the cell values: equal by construction).
+// (for the output); `fitted` the discharge fit's parameters (empty when it has none: `why_none`
+// says why); `held` the keys the search held (the start file's). Returns discharge.json's
+// `cell_consistency`: `status` ("consistent", "inconsistent", "cell_calibration_failed" (compared
+// all the same, its message in `reason`), or "not_compared" with `reason`), `criterion`,
+// `cell_calibration`, `largest_abs_z`, `parameters` (per key: cells, cells_stderr, discharge,
+// discharge_stderr, difference, relative_difference, z, consistent), `held` (keys held at the
+// cell values: equal by construction).
+nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std::filesystem::path& cells_file,
+                                          const std::vector<FittedParameter>& fitted, const std::string& why_none,
+                                          const std::map<std::string, double>& held);
+
+// The same from a discharge calibration's result and options, or from its discharge.json.
 nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std::filesystem::path& cells_file,
                                           const DischargeCalibrationResult& r, const DischargeCalibrationOptions& o);
+nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std::filesystem::path& cells_file,
+                                          const nlohmann::json& discharge);
 
 }  // namespace silo

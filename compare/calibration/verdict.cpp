@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "compare/calibration/calibration_consistency.hpp"
 #include "compare/case/case_file.hpp"
 #include "compare/io/atomic_file.hpp"
 #include "compare/io/json_file.hpp"
@@ -256,8 +257,11 @@ nlohmann::json calibration_consistency(const fs::path& dir) {
   if (fs::is_directory(cal))
     for (const auto& e : fs::directory_iterator(cal)) {
       const nlohmann::json j = read_if(e.path() / "discharge.json");
-      if (!j.is_object() || !j.contains("cell_consistency")) continue;
-      nlohmann::json c = j["cell_consistency"];
+      if (!j.is_object()) continue;
+      // Computed from the files as they are now (a cell calibration made after the discharge one
+      // counts).
+      const fs::path cells_file = e.path() / "cells" / "calibration.json";
+      nlohmann::json c = cell_discharge_consistency(read_if(cells_file), cells_file, j);
       c["model"] = j.value("model", e.path().filename().string());
       found.emplace_back(c["model"].get<std::string>(), std::move(c));
     }

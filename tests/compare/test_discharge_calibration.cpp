@@ -314,6 +314,14 @@ TEST(CalibrationConsistency, TheDifferenceInCombinedStandardErrorsDecides) {
   c = cell_discharge_consistency(cells_json(false), "cells/calibration.json", discharge_result(0.75, 0.04), o);
   EXPECT_EQ(c["status"], "cell_calibration_failed");
   EXPECT_NE(c["reason"].get<std::string>().find("barely constrained"), std::string::npos);
+  // The same from a discharge.json (what the verdict reads).
+  const nlohmann::json dj = {{"parameters", {{{"key", "rheology.mu_2"}, {"value", 0.75}, {"stderr", 0.04}}}},
+                             {"fixed", {{"rheology.I0", 0.22}}},
+                             {"status", "ok"}};
+  c = cell_discharge_consistency(cells_json(true), "cells/calibration.json", dj);
+  EXPECT_EQ(c["status"], "consistent");
+  EXPECT_NEAR(c["parameters"][0]["z"].get<double>(), 1.0, 1e-12);
+  EXPECT_EQ(c["held"], nlohmann::json::array({"rheology.I0"}));
   // No cell calibration: nothing compared, with the reason.
   c = cell_discharge_consistency(nullptr, "cells/calibration.json", discharge_result(0.75, 0.04), o);
   EXPECT_EQ(c["status"], "not_compared");
