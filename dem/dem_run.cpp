@@ -161,35 +161,14 @@ void remove_restart_files(const std::filesystem::path& out_dir) {
   std::filesystem::remove_all(out_dir / "dem" / "runs");
 }
 
-EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress,
-                            const EnsembleControl& control) {
-  const auto t0 = std::chrono::steady_clock::now();
+namespace {
+
+// The ensemble of all c.dem.runs runs, in run order (empty on ranks other than 0): the one
+// combination that run_ensemble and ensemble_of_finished_runs share, so that an ensemble run in
+// one go and one assembled from its runs' files are the same to the last bit.
+EnsembleResult combine_runs(const Case& c, std::vector<RunResult> runs) {
   EnsembleResult e;
-  std::vector<std::int64_t> mine;
-  for (std::int64_t r = control.rank; r < c.dem.runs; r += control.ranks) mine.push_back(r);
-  std::vector<RunResult> local(mine.size());
-  std::atomic<std::size_t> next{0};
-  std::mutex failure_mutex;
-  std::exception_ptr failure;
-  auto worker = [&] {
-    for (std::size_t k = next++; k < mine.size(); k = next++) {
-      try {
-        local[k] = one_run(c, mine[k], progress, control);
-        if (c.dem.runs > 1) collapse_blocks(local[k]);
-      } catch (...) {
-        std::lock_guard lock(failure_mutex);
-        if (!failure) failure = std::current_exception();
-        return;
-      }
-    }
-  };
-  const int threads = std::max(1, std::min<int>(jobs, static_cast<int>(mine.size())));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
-  e.runs = gather_runs(std::move(local), c.dem.runs, control.rank, control.ranks);
+  e.runs = std::move(runs);
   if (e.runs.empty()) return e;  // not rank 0
 
   const double n = static_cast<double>(e.runs.size());
@@ -218,7 +197,75 @@ EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress,
   }
   e.particle_steps_per_second = discharge_wall > 0 ? discharge_ps / discharge_wall : 0;
   e.fields = ensemble_fields(c, e.runs);
+  return e;
+}
+
+// What an ensemble keeps of a run: with several runs only the total of its blocks.
+RunResult kept(const Case& c, RunResult run) {
+  if (c.dem.runs > 1) collapse_blocks(run);
+  return run;
+}
+
+}  // namespace
+
+EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress,
+                            const EnsembleControl& control) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::int64_t> mine;
+  for (std::int64_t r = control.rank; r < c.dem.runs; r += control.ranks) mine.push_back(r);
+  std::vector<RunResult> local(mine.size());
+  std::atomic<std::size_t> next{0};
+  std::mutex failure_mutex;
+  std::exception_ptr failure;
+  auto worker = [&] {
+    for (std::size_t k = next++; k < mine.size(); k = next++) {
+      try {
+        local[k] = kept(c, one_run(c, mine[k], progress, control));
+      } catch (...) {
+        std::lock_guard lock(failure_mutex);
+        if (!failure) failure = std::current_exception();
+        return;
+      }
+    }
+  };
+  const int threads = std::max(1, std::min<int>(jobs, static_cast<int>(mine.size())));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+  EnsembleResult e = combine_runs(c, gather_runs(std::move(local), c.dem.runs, control.rank, control.ranks));
   e.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return e;
+}
+
+bool run_finished(const std::filesystem::path& out_dir, std::int64_t run) {
+  return std::filesystem::exists(run_file(out_dir, "runs", run, "done"));
+}
+
+void run_into(const Case& c, std::int64_t run, Progress* progress, const EnsembleControl& control) {
+  if (control.out_dir.empty()) throw std::logic_error("run_into needs an output directory");
+  if (run_finished(control.out_dir, run)) return;
+  EnsembleControl resuming = control;
+  resuming.resume = true;
+  (void)one_run(c, run, progress, resuming);
+}
+
+EnsembleResult ensemble_of_finished_runs(const Case& c, const std::filesystem::path& out_dir) {
+  std::vector<RunResult> runs;
+  double run_seconds = 0;
+  for (std::int64_t r = 0; r < c.dem.runs; ++r) {
+    const auto done = run_file(out_dir, "runs", r, "done");
+    if (!std::filesystem::exists(done))
+      throw std::runtime_error("the ensemble of " + out_dir.string() + " lacks run " + std::to_string(r) +
+                               " (" + done.string() + ")");
+    const std::string bytes = read_bytes(done);
+    ArchiveReader rd(bytes, done.string());
+    runs.push_back(kept(c, load_run(rd)));
+    run_seconds += runs.back().wall_seconds;
+  }
+  EnsembleResult e = combine_runs(c, std::move(runs));
+  e.wall_seconds = run_seconds;  // the runs ran apart (threads, ranks): their total
   return e;
 }
 

@@ -78,6 +78,25 @@ struct EnsembleControl {
 EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress,
                             const EnsembleControl& control = {});
 
+// Spreading the runs of several ensembles (a sweep's points) over threads and ranks: any process
+// runs any run of a case into control.out_dir with run_into, and once every run is finished one
+// process assembles the ensemble with ensemble_of_finished_runs.
+//
+// Run `run` is finished when DIR/dem/runs/run_NNNN.done exists.
+bool run_finished(const std::filesystem::path& out_dir, std::int64_t run);
+
+// Runs run `run` of the case as run_ensemble does with out_dir and resume: a finished run is left
+// as it is, a checkpointed one continues from its checkpoint, and the result is written to its
+// .done file (nothing is returned: the ensemble is assembled from the files). Throws Interrupted
+// after checkpointing when stopped.
+void run_into(const Case& c, std::int64_t run, Progress* progress, const EnsembleControl& control);
+
+// The ensemble of the finished runs 0 .. dem.runs - 1 of out_dir, read from their .done files and
+// combined by the code run_ensemble uses, in run order, so it equals the ensemble run in one go bit
+// for bit. wall_seconds is the runs' total (they ran apart). Throws std::runtime_error naming the
+// first run that is not finished.
+EnsembleResult ensemble_of_finished_runs(const Case& c, const std::filesystem::path& out_dir);
+
 // Removes the restart files of a finished ensemble.
 void remove_restart_files(const std::filesystem::path& out_dir);
 
