@@ -26,9 +26,11 @@ struct CalibrationChoice {
 struct SweepArgs {
   std::string file, out;
   std::vector<std::string> overrides;  // --set, applied to every point after the sweep's own set
-  int jobs = 1;                        // points at once on this process (each DEM single-threaded)
+  int jobs = 1;                        // DEM runs at once on this process (threads of one rank)
   bool report = true;
   bool dry_run = false;                // validate and list the points, run nothing, write nothing
+  int dry_run_ranks = 0;               // -np P: the ranks the dry run spreads the DEM runs over
+  const CLI::Option* ranks_option = nullptr;  // -np, given or not (it needs --dry-run)
   bool calibrated = false;             // also the DEM-calibrated continuum (or the sweep file's key)
   silo::CalibrationOptions calibration;  // its cell selection
   CalibrationChoice choice;              // which calibration (--target, --model)

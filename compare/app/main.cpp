@@ -13,6 +13,7 @@
 #include <iostream>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "compare/app/cell_calibration_command.hpp"
@@ -259,6 +260,18 @@ int run_report(const std::filesystem::path& dir) {
 
 }  // namespace siloapp
 
+// CLI11 takes one-letter short options only: `-np P` (mpirun's spelling, which `sweep --dry-run`
+// mirrors) is read as --np P. Arguments after `--` are PETSc's and are left alone.
+namespace {
+void spell_np_long(int argc, char** argv) {
+  static char long_np[] = "--np";
+  for (int k = 1; k < argc; ++k) {
+    if (std::string_view(argv[k]) == "--") return;
+    if (std::string_view(argv[k]) == "-np") argv[k] = long_np;
+  }
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"siloflow: 2D silo discharge by DEM and continuum rheology models, compared"};
   app.require_subcommand(1);
@@ -281,10 +294,15 @@ int main(int argc, char** argv) {
   auto* sweep_cmd = app.add_subcommand("sweep", "run a sweep over orifice sizes and/or fill heights, then fit");
   sweep_cmd->add_option("sweep", sweep_args.file, "sweep file (TOML)")->required();
   sweep_cmd->add_option("--out", sweep_args.out, "sweep directory (default out/<sweep file stem>)");
-  sweep_cmd->add_option("--jobs,-j", sweep_args.jobs, "points at once on this process (per MPI rank)")
+  sweep_cmd->add_option("--jobs,-j", sweep_args.jobs, "DEM runs at once on this process (per MPI rank)")
       ->check(CLI::PositiveNumber);
   sweep_cmd->add_option("--set", sweep_args.overrides, "override a case key of every point: section.key=value");
-  sweep_cmd->add_flag("--dry-run", sweep_args.dry_run, "validate the sweep and list its points (with their varied values); run nothing");
+  sweep_cmd->add_flag("--dry-run", sweep_args.dry_run,
+                      "validate the sweep, list its points (with their varied values) and the assignment of its "
+                      "DEM runs to MPI ranks with the expected makespan; run nothing");
+  sweep_args.ranks_option = sweep_cmd->add_option(
+      "--np", sweep_args.dry_run_ranks,
+      "with --dry-run: the MPI ranks to spread the DEM runs over (default: this process's; -np P works too)");
   sweep_cmd->add_flag("--calibrated", sweep_args.calibrated,
                       "also solve each point's continuum with the mu(I) calibrated from the sweep's pooled "
                       "DEM fields (SWEEPDIR/calibration/, POINT/continuum_calibrated/)");
@@ -356,6 +374,7 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--timed-time", bench.timed_time, "timed discharge [sqrt(d/g)]")
       ->check(CLI::PositiveNumber);
 
+  spell_np_long(argc, argv);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

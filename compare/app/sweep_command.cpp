@@ -1,17 +1,24 @@
 // `siloflow sweep SWEEP`: the points of a sweep file, each a normal result directory under
 // SWEEPDIR/points/, then the fits (compare/sweep/sweep_fits.hpp), sweep.json and the report.
 //
-// Spreading: point k (in the sweep's order) belongs to MPI rank k % size; on each rank `jobs`
-// points run at once, each DEM ensemble single-threaded with ranks = 1 (run_ensemble's own
-// spreading over ranks is for single cases). The continuum is not thread-safe (PETSc), so one
-// thread, the main one, solves the continuum points one after another and then joins the DEM
-// workers: at most `jobs` threads are busy. Under mpirun each rank's PETSc works on
-// MPI_COMM_SELF, so the ranks solve different points independently.
+// Spreading: the DEM work is the sweep's (point, run) pairs, not its points, so that ranks beyond
+// the number of points are busy too (the paper's Beverloo sweep is 6 points x 50 runs). Every rank
+// computes the same largest-first assignment of the pairs still to do (cost: grains x time steps;
+// compare/sweep/sweep_assignment.hpp) and runs its share on `jobs` threads, each run into its
+// point's directory as the ensemble writes it (dem/runs/run_NNNN.done, checkpoints). Once every
+// rank is through, point k's ensemble is assembled by rank k % size from its runs' files, by the
+// serial ensemble's own code in run order (dem/dem_run.hpp, ensemble_of_finished_runs), so the
+// summaries, fields and fits are those of a serial sweep bit for bit. The continuum is not
+// thread-safe (PETSc) and stays spread by point: rank k % size solves point k on its main thread,
+// one after another, which then joins the DEM workers (at most `jobs` threads busy); under mpirun
+// each rank's PETSc works on MPI_COMM_SELF. `--dry-run -np P` prints the assignment to P ranks and
+// its expected makespan.
 //
 // Restart: a point is done when its dem/summary.json exists (and continuum/summary.json when the
-// continuum is on); done sides are not rerun, and DEM runs finished or checkpointed inside an
-// interrupted point are resumed (run_ensemble with resume). A point directory whose case.toml
-// differs from the point's case is refused (CaseError): its results belong to another sweep.
+// continuum is on); done sides are not rerun. Inside a point whose DEM is not done, finished runs
+// are not run again (nor assigned) and checkpointed runs resume, on whichever rank they fall to.
+// A point directory whose case.toml differs from the point's case is refused (CaseError): its
+// results belong to another sweep.
 #include "compare/app/commands.hpp"
 #include "compare/app/model_calibration.hpp"
 
@@ -23,6 +30,7 @@
 #include <chrono>
 #include <exception>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <mutex>
 #include <optional>
@@ -34,11 +42,13 @@
 #include "compare/io/json_file.hpp"
 #include "compare/io/progress.hpp"
 #include "compare/side_by_side.hpp"
+#include "compare/sweep/sweep_assignment.hpp"
 #include "compare/sweep/sweep_file.hpp"
 #include "compare/sweep/sweep_fits.hpp"
 #include "compare/calibration/verdict.hpp"
 #include "continuum/continuum_run.hpp"
 #include "dem/dem_run.hpp"
+#include "dem/fill.hpp"
 
 namespace siloapp {
 
@@ -145,20 +155,39 @@ std::string value(const nlohmann::json& j, const char* key) {
   return s.str();
 }
 
-void run_point_dem(const silo::SweepPoint& p, const fs::path& dir, const SweepArgs& a, const Session& s,
-                   silo::Progress* progress, Log& log) {
-  log.line(label(p) + ": DEM started (" + std::to_string(p.c.dem.runs) + " run(s))");
+// " (rank 3)" under mpirun with several ranks; empty otherwise.
+std::string on_rank(const Session& s) { return s.size > 1 ? " (rank " + std::to_string(s.rank) + ")" : ""; }
+
+// The DEM runs of the sweep still to do, with their costs: every run of a point whose DEM is not
+// done, less the runs already finished (their .done files; a checkpointed run is priced whole).
+std::vector<silo::SweepRunTask> pending_dem_runs(const silo::SweepSpec& spec, const fs::path& sweep_dir) {
+  std::vector<silo::SweepRunTask> tasks;
+  if (!spec.dem) return tasks;
+  for (std::size_t k = 0; k < spec.points.size(); ++k) {
+    const fs::path dir = sweep_dir / spec.points[k].dir;
+    if (dem_done(dir)) continue;
+    const silo::Case& c = spec.points[k].c;
+    // The grains as the run fills them (grains.count or the paper's packing; `siloflow check`
+    // prints the same n_particles), for the settle cap, the transient and the averaging window.
+    const double cost = silo::run_particle_steps(static_cast<double>(silo::dem::grain_count(c)),
+                                                 c.dem.settle_time + c.dem.transient_time + c.dem.average_time,
+                                                 c.dem.dt);
+    for (std::int64_t r = 0; r < c.dem.runs; ++r)
+      if (!silo::dem::run_finished(dir, r)) tasks.push_back({k, r, cost});
+  }
+  return tasks;
+}
+
+void run_dem_task(const silo::SweepSpec& spec, const silo::SweepRunTask& t, const fs::path& sweep_dir,
+                  const Session& s, silo::Progress* progress, Log& log) {
+  const auto& p = spec.points[t.point];
+  const std::string what = label(p) + ": DEM run " + std::to_string(t.run + 1) + "/" + std::to_string(p.c.dem.runs);
+  log.line(what + " started" + on_rank(s));
   const auto t0 = std::chrono::steady_clock::now();
-  silo::dem::EnsembleControl control{dir, true, p.c.dem.checkpoint_interval, s.stop, 0, 1};
-  const auto e = silo::dem::run_ensemble(p.c, 1, a.jobs == 1 ? progress : nullptr, control);
-  const auto summary = silo::dem::summary_json(p.c, e);
-  silo::dem::write_outputs(dir, p.c, e, summary);
-  silo::dem::remove_restart_files(dir);
+  const silo::dem::EnsembleControl control{sweep_dir / p.dir, true, p.c.dem.checkpoint_interval, s.stop, 0, 1};
+  silo::dem::run_into(p.c, t.run, progress, control);
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  log.line(label(p) + ": DEM done in " + silo::format_duration(sec) + ", m_f " +
-           value(summary, "mass_flow_rate") + " +- " + value(summary, "mass_flow_rate_stderr") +
-           ", y_t0 " + value(summary, "y_t_axis"));
-  log.warnings(label(p) + " DEM", summary);
+  log.line(what + " done in " + silo::format_duration(sec) + on_rank(s));
 }
 
 void run_point_continuum(const silo::SweepPoint& p, const fs::path& dir, Log& log) {
@@ -171,35 +200,32 @@ void run_point_continuum(const silo::SweepPoint& p, const fs::path& dir, Log& lo
   log.warnings(label(p) + " continuum", result.summary);
 }
 
-// Runs this rank's points. Throws the first failure (Interrupted after checkpointing).
+// Stage 1 on this rank: its share of the sweep's DEM runs (assign_largest_first over the ranks,
+// compare/sweep/sweep_assignment.hpp) on `jobs` threads, and its continuum points (k % size).
+// Throws the first failure (Interrupted after checkpointing).
 void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const SweepArgs& a,
                 const Session& s) {
-  std::vector<std::size_t> dem_pending, cont_pending;
+  // Every rank looks at the finished runs before any rank writes one (the barrier), so that all
+  // compute the same assignment: a run seen finished by one rank and not by another would be run
+  // twice or not at all.
+  const auto tasks = pending_dem_runs(spec, sweep_dir);
+  if (s.mpi && s.size > 1) MPI_Barrier(MPI_COMM_WORLD);
+  const std::vector<silo::SweepRunTask> dem_pending =
+      silo::assign_largest_first(tasks, s.size).ranks[static_cast<std::size_t>(s.rank)];
+  std::vector<std::size_t> cont_pending;
   for (std::size_t k = 0; k < spec.points.size(); ++k) {
     if (static_cast<int>(k % static_cast<std::size_t>(s.size)) != s.rank) continue;
-    const fs::path dir = sweep_dir / spec.points[k].dir;
-    if (spec.dem && !dem_done(dir)) dem_pending.push_back(k);
-    if (spec.continuum && !continuum_done(dir)) cont_pending.push_back(k);
-    if (!point_done(dir, spec))
-      if (!fs::exists(dir / "case.toml"))
-        silo::write_file_atomically(dir / "case.toml", silo::case_to_toml(spec.points[k].c));
+    if (spec.continuum && !continuum_done(sweep_dir / spec.points[k].dir)) cont_pending.push_back(k);
   }
-  // Longest first, so the biggest point does not start last and run alone on one core at the
-  // end (the points are single-threaded). The cost proxy is grains x simulated time x runs; the
-  // grain count scales with W x H. Ties keep the sweep's order.
-  auto dem_cost = [&](std::size_t k) {
-    const silo::Case& c = spec.points[k].c;
-    return c.silo.width * c.silo.fill_height * static_cast<double>(c.dem.runs) *
-           (c.dem.settle_time + c.dem.transient_time + c.dem.average_time);
-  };
-  std::stable_sort(dem_pending.begin(), dem_pending.end(),
-                   [&](std::size_t lhs, std::size_t rhs) { return dem_cost(lhs) > dem_cost(rhs); });
   Log log;
   if (dem_pending.empty() && cont_pending.empty()) return;
   log.line("sweep: rank " + std::to_string(s.rank) + " runs " + std::to_string(dem_pending.size()) +
-           " DEM and " + std::to_string(cont_pending.size()) + " continuum point(s) on " +
+           " DEM run(s) and " + std::to_string(cont_pending.size()) + " continuum point(s) on " +
            std::to_string(a.jobs) + " thread(s)");
+  // The run's progress lines only where one run at a time writes them: they do not name the point,
+  // and hundreds of ranks would bury the started/done lines.
   silo::Progress progress(std::cerr);
+  const bool show_progress = a.jobs == 1 && s.size == 1;
   std::atomic<std::size_t> next{0};
   std::mutex failure_mutex;
   std::exception_ptr failure;
@@ -211,12 +237,12 @@ void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Sw
     std::lock_guard lock(failure_mutex);
     return failure != nullptr;
   };
+  // The threads take the rank's runs in its largest-first order, each the next one.
   auto dem_worker = [&] {
     for (std::size_t i = next++; i < dem_pending.size(); i = next++) {
       if (failed() || (s.stop && s.stop->load())) return;
-      const auto& p = spec.points[dem_pending[i]];
       try {
-        run_point_dem(p, sweep_dir / p.dir, a, s, &progress, log);
+        run_dem_task(spec, dem_pending[i], sweep_dir, s, show_progress ? &progress : nullptr, log);
       } catch (...) {
         fail(std::current_exception());
         return;
@@ -245,8 +271,31 @@ void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Sw
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
   if (s.stop && s.stop->load())
-    throw silo::dem::Interrupted("sweep stopped; the finished points are kept and the DEM runs "
+    throw silo::dem::Interrupted("sweep stopped; the finished points and DEM runs are kept and the DEM runs "
                                  "in progress were checkpointed");
+}
+
+// Stage 2, once every rank's runs are finished: the DEM ensemble of each of this rank's points
+// (k % size) whose DEM is not done, assembled from its runs' files by the serial ensemble's code in
+// run order (dem/summary.json and fields.h5 as `siloflow dem` writes them), then its restart files
+// removed. Throws the first failure.
+void merge_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Session& s) {
+  if (!spec.dem) return;
+  Log log;
+  for (std::size_t k = 0; k < spec.points.size(); ++k) {
+    if (static_cast<int>(k % static_cast<std::size_t>(s.size)) != s.rank) continue;
+    const auto& p = spec.points[k];
+    const fs::path dir = sweep_dir / p.dir;
+    if (dem_done(dir)) continue;
+    const auto e = silo::dem::ensemble_of_finished_runs(p.c, dir);
+    const auto summary = silo::dem::summary_json(p.c, e);
+    silo::dem::write_outputs(dir, p.c, e, summary);
+    silo::dem::remove_restart_files(dir);
+    log.line(label(p) + ": DEM done (" + std::to_string(p.c.dem.runs) + " run(s), " +
+             silo::format_duration(e.wall_seconds) + " of runs), m_f " + value(summary, "mass_flow_rate") +
+             " +- " + value(summary, "mass_flow_rate_stderr") + ", y_t0 " + value(summary, "y_t_axis"));
+    log.warnings(label(p) + " DEM", summary);
+  }
 }
 
 // The calibrated continuum of a point is done when its summary records the current calibration:
@@ -333,6 +382,71 @@ void print_fits(const nlohmann::json& fits) {
   }
 }
 
+// "H250_D9 run 3": a run as the dry run lists it, numbered from 1 as in the progress lines.
+std::string task_text(const silo::SweepSpec& spec, const silo::SweepRunTask& t) {
+  return fs::path(spec.points[t.point].dir).filename().string() + " run " + std::to_string(t.run + 1);
+}
+
+std::string core_hours(double particle_steps) {
+  std::ostringstream o;
+  o << std::setprecision(3) << particle_steps * silo::kSecondsPerParticleStep / 3600 << " core-hours";
+  return o.str();
+}
+
+// The DEM runs still to do spread over `ranks` ranks of `threads` threads, as a sweep under
+// `mpirun -np ranks` would spread them, and the expected makespan at kSecondsPerParticleStep.
+void print_assignment(const silo::SweepSpec& spec, const fs::path& sweep_dir, int ranks, int threads) {
+  const auto tasks = pending_dem_runs(spec, sweep_dir);
+  double total = 0;
+  for (const auto& t : tasks) total += t.cost;
+  std::cout << "DEM runs to do: " << tasks.size() << ", " << std::setprecision(3) << total << " particle-steps ("
+            << core_hours(total) << " at " << silo::kSecondsPerParticleStep * 1e9
+            << " ns per particle-step, compare/sweep/sweep_assignment.hpp)\n";
+  if (tasks.empty()) return;
+  const auto a = silo::assign_largest_first(tasks, ranks);
+  std::cout << "assignment over " << ranks << " rank(s) x " << threads << " thread(s), largest first:\n";
+  int idle = 0;
+  for (std::size_t r = 0; r < a.ranks.size(); ++r) {
+    if (a.ranks[r].empty()) {
+      ++idle;
+      continue;
+    }
+    std::cout << "  rank " << r << ":";
+    for (std::size_t k = 0; k < a.ranks[r].size(); ++k) std::cout << (k ? ", " : " ") << task_text(spec, a.ranks[r][k]);
+    std::cout << "  (" << a.ranks[r].size() << " run(s), "
+              << silo::format_duration(silo::finish_time(a.ranks[r], threads) * silo::kSecondsPerParticleStep) << ")\n";
+  }
+  if (idle > 0) std::cout << "  " << idle << " rank(s) without a DEM run\n";
+  const auto m = silo::makespan(a, threads);
+  const double seconds = m.cost * silo::kSecondsPerParticleStep;
+  std::cout << "expected makespan: " << silo::format_duration(seconds) << " (" << std::setprecision(4) << seconds
+            << " s, on rank " << m.rank << "); efficiency " << std::setprecision(3)
+            << 100 * total / (m.cost * ranks * threads) << " % (the runs' core time / (" << ranks << " x "
+            << threads << " cores x makespan)); DEM runs only (the continuum solves, point k on rank k % "
+            << ranks << ", add minutes each)\n";
+}
+
+// `sweep --dry-run`: the points, whether each is done, and the assignment of the DEM runs to do.
+void print_dry_run(const silo::SweepSpec& spec, const fs::path& sweep_dir, const SweepArgs& a, const Session& s,
+                   bool calibrated) {
+  std::size_t done = 0;
+  for (const auto& p : spec.points) {
+    const bool d = point_done(sweep_dir / p.dir, spec);
+    done += d ? 1 : 0;
+    std::cout << (sweep_dir / p.dir).string() << "  H = " << p.fill_height << ", D = " << p.orifice
+              << varied_text(p.varied) << ", "
+              << (spec.dem ? std::to_string(p.c.dem.runs) + " run(s) of " + std::to_string(silo::dem::grain_count(p.c)) + " grains"
+                           : std::string("continuum only"))
+              << (d ? "  done" : "  to run") << "\n";
+  }
+  std::cout << "sweep '" << spec.file.string() << "' is valid: " << spec.points.size() << " point(s), "
+            << done << " done; ";
+  if (!spec.vary.empty()) std::cout << spec.vary.size() << " varied key(s) (" << spec.combine << "); ";
+  std::cout << "DEM " << (spec.dem ? "on" : "off") << "; continuum " << (spec.continuum ? "on" : "off")
+            << "; calibrated continuum " << (calibrated ? "on" : "off") << "\n";
+  if (spec.dem) print_assignment(spec, sweep_dir, a.dry_run_ranks > 0 ? a.dry_run_ranks : s.size, a.jobs);
+}
+
 }  // namespace
 
 std::vector<fs::path> sweep_point_dirs(const fs::path& sweep_dir) {
@@ -346,6 +460,13 @@ std::vector<fs::path> sweep_point_dirs(const fs::path& sweep_dir) {
 }
 
 int cmd_sweep(const SweepArgs& a, const Session& s) {
+  // -np belongs to the dry run: a real sweep has the ranks mpirun gives it.
+  if (a.ranks_option && a.ranks_option->count() > 0) {
+    if (!a.dry_run)
+      throw silo::CaseError("command line", "-np", "only with --dry-run (a sweep runs on the ranks of mpirun -np)");
+    if (a.dry_run_ranks < 1)
+      throw silo::CaseError("command line", "-np", "must be at least 1, not " + std::to_string(a.dry_run_ranks));
+  }
   const silo::SweepSpec spec = silo::load_sweep(a.file, a.overrides);
   const bool calibrated = a.calibrated || spec.calibrated;
   if (calibrated && !spec.dem)
@@ -367,27 +488,16 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
                             "case.toml differs from this point's); remove it or choose another --out");
   }
   if (a.dry_run) {
-    if (s.rank != 0) return 0;
-    std::size_t done = 0;
-    for (std::size_t k = 0; k < spec.points.size(); ++k) {
-      const auto& p = spec.points[k];
-      const bool d = point_done(sweep_dir / p.dir, spec);
-      done += d ? 1 : 0;
-      std::cout << (sweep_dir / p.dir).string() << "  H = " << p.fill_height << ", D = " << p.orifice
-                << varied_text(p.varied) << ", " << (spec.dem ? std::to_string(p.c.dem.runs) + " run(s)" : std::string("continuum only")) << (s.size > 1 ? ", rank " + std::to_string(k % static_cast<std::size_t>(s.size)) : "")
-                << (d ? "  done" : "  to run") << "\n";
-    }
-    std::cout << "sweep '" << spec.file.string() << "' is valid: " << spec.points.size() << " point(s), "
-              << done << " done; ";
-    if (!spec.vary.empty())
-      std::cout << spec.vary.size() << " varied key(s) (" << spec.combine << "); ";
-    std::cout << "DEM " << (spec.dem ? "on" : "off") << "; continuum " << (spec.continuum ? "on" : "off")
-              << "; calibrated continuum "
-              << (calibrated ? "on" : "off") << "\n";
+    if (s.rank == 0) print_dry_run(spec, sweep_dir, a, s, calibrated);
     return 0;
   }
   const auto lock = lock_output_dir(sweep_dir, s);  // before anything is written; collective
-  if (s.rank == 0) silo::write_file_atomically(sweep_dir / "sweep.json", listing(spec, sweep_dir, calibrated).dump(2) + "\n");
+  if (s.rank == 0) {
+    silo::write_file_atomically(sweep_dir / "sweep.json", listing(spec, sweep_dir, calibrated).dump(2) + "\n");
+    for (const auto& p : spec.points)  // what the point's results are of, before any rank runs it
+      if (!point_done(sweep_dir / p.dir, spec) && !fs::exists(sweep_dir / p.dir / "case.toml"))
+        silo::write_file_atomically(sweep_dir / p.dir / "case.toml", silo::case_to_toml(p.c));
+  }
 
   // One PETSc session for both stages (PETSc cannot be initialised twice). Under mpirun each rank
   // solves its own points: PETSc on MPI_COMM_SELF, set before PetscInitialize.
@@ -399,6 +509,12 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
   std::exception_ptr failure;
   try {
     run_points(spec, sweep_dir, a, s);
+  } catch (...) {
+    failure = std::current_exception();
+  }
+  if (!all_ranks_ok(failure, s)) return 1;
+  try {
+    merge_points(spec, sweep_dir, s);
   } catch (...) {
     failure = std::current_exception();
   }

@@ -48,3 +48,12 @@ siloflow_add_test(test_compare_verdict SOURCES test_verdict.cpp LABELS unit LIBS
 siloflow_add_test(test_compare_calibrated_run SOURCES test_calibrated_run.cpp LABELS case
                   LIBS silo::compare TIMEOUT 300)
 add_dependencies(test_compare_calibrated_run siloflow)
+# The largest-first assignment of a sweep's DEM runs to MPI ranks and its makespan.
+siloflow_add_test(test_compare_sweep_assignment SOURCES test_sweep_assignment.cpp LABELS unit
+                  LIBS silo::compare TIMEOUT 60)
+# A tiny DEM sweep under mpirun -np 4 against the same sweep run serially: the runs spread over the
+# ranks, the fits, summaries and fields bit for bit the serial ones.
+siloflow_add_test(test_compare_sweep_mpi SOURCES test_sweep_mpi.cpp LABELS mpi
+                  LIBS silo::compare TIMEOUT 300)
+target_compile_definitions(test_compare_sweep_mpi PRIVATE SILOFLOW_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+add_dependencies(test_compare_sweep_mpi siloflow)

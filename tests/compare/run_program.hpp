@@ -23,12 +23,16 @@ struct Invocation {
   std::string output;  // stdout and stderr together
 };
 
-// build/<preset>/bin/siloflow ARGS (shell syntax), its output collected in LOG.
-inline Invocation siloflow(const std::string& args, const std::filesystem::path& log) {
-  const std::string cmd = std::string(SILOFLOW_BINARY_DIR) + "/bin/siloflow " + args + " > '" +
-                          log.string() + "' 2>&1";
+// COMMAND (shell syntax), its output collected in LOG.
+inline Invocation run_command(const std::string& command, const std::filesystem::path& log) {
+  const std::string cmd = command + " > '" + log.string() + "' 2>&1";
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read(log)};
+}
+
+// build/<preset>/bin/siloflow ARGS (shell syntax), its output collected in LOG.
+inline Invocation siloflow(const std::string& args, const std::filesystem::path& log) {
+  return run_command(std::string(SILOFLOW_BINARY_DIR) + "/bin/siloflow " + args, log);
 }
 
 }  // namespace silo::testing

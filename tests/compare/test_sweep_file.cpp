@@ -1,6 +1,8 @@
 // Sweep files (compare/sweep/sweep_file.hpp): every invalid input is a CaseError naming the sweep
 // file and the key; a valid file gives the product of the lists with each point's case; the
-// command line exits with code 2 and writes nothing for an invalid sweep.
+// command line exits with code 2 and writes nothing for an invalid sweep. `--dry-run -np P` prints
+// the largest-first assignment of the DEM runs to P ranks and the expected makespan; -np without
+// --dry-run, or below 1, exits with code 2 naming it.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -10,6 +12,7 @@
 
 #include "compare/case/case_file.hpp"
 #include "compare/sweep/sweep_file.hpp"
+#include "run_program.hpp"
 
 namespace silo {
 namespace {
@@ -233,6 +236,49 @@ TEST_F(SweepFile, CommandLineExitsWithCode2AndWritesNothing) {
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 2);
   EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(SweepFile, DryRunPrintsTheAssignmentOfTheRunsToTheRanks) {
+  // H = 100 holds twice the grains of H = 50 (4300 against 2150), so its runs go out first: the
+  // six H = 100 runs give each of 3 ranks two, then the six H = 50 runs two more each.
+  fs::create_directories(file().parent_path());
+  std::ofstream(file()) << "[sweep]\nbase = \"../cases/base.toml\"\norifice = [9, 10]\nfill_height = [50, 100]\n"
+                           "set = [\"dem.runs=3\"]\n";
+  const auto out = dir_ / "out_dry";
+  const auto dry = testing::siloflow("sweep '" + file().string() + "' --out '" + out.string() + "' --dry-run -np 3",
+                                     dir_ / "dry.log");
+  ASSERT_EQ(dry.status, 0) << dry.output;
+  EXPECT_NE(dry.output.find("H = 100, D = 9, 3 run(s) of 4300 grains"), std::string::npos) << dry.output;
+  EXPECT_NE(dry.output.find("DEM runs to do: 12,"), std::string::npos) << dry.output;
+  EXPECT_NE(dry.output.find("assignment over 3 rank(s) x 1 thread(s)"), std::string::npos) << dry.output;
+  EXPECT_NE(dry.output.find("rank 0: H100_D9 run 1, H100_D10 run 1, H50_D9 run 1, H50_D10 run 1  (4 run(s)"),
+            std::string::npos)
+      << dry.output;
+  EXPECT_NE(dry.output.find("rank 2: H100_D9 run 3, H100_D10 run 3, H50_D9 run 3, H50_D10 run 3"), std::string::npos)
+      << dry.output;
+  EXPECT_NE(dry.output.find("expected makespan: "), std::string::npos) << dry.output;
+  EXPECT_FALSE(fs::exists(out));
+  // More ranks than runs: the idle ones are counted, the makespan is one H = 100 run.
+  const auto wide = testing::siloflow("sweep '" + file().string() + "' --out '" + out.string() + "' --dry-run -np 20",
+                                      dir_ / "wide.log");
+  ASSERT_EQ(wide.status, 0) << wide.output;
+  EXPECT_NE(wide.output.find("8 rank(s) without a DEM run"), std::string::npos) << wide.output;
+}
+
+TEST_F(SweepFile, RanksOptionNeedsTheDryRunAndOneRankAtLeast) {
+  fs::create_directories(file().parent_path());
+  std::ofstream(file()) << "[sweep]\nbase = \"../cases/base.toml\"\norifice = [9]\n";
+  const auto out = dir_ / "out_np";
+  for (const std::string& args : {std::string("-np 4"), std::string("--dry-run -np 0"), std::string("--dry-run -np -2")}) {
+    const auto r = testing::siloflow("sweep '" + file().string() + "' --out '" + out.string() + "' " + args,
+                                     dir_ / "np.log");
+    EXPECT_EQ(r.status, 2) << args << ": " << r.output;
+    EXPECT_NE(r.output.find("-np"), std::string::npos) << args << ": " << r.output;
+    EXPECT_FALSE(fs::exists(out)) << args;
+  }
+  const auto alone = testing::siloflow("sweep '" + file().string() + "' --out '" + out.string() + "' -np 4",
+                                       dir_ / "np.log");
+  EXPECT_NE(alone.output.find("--dry-run"), std::string::npos) << alone.output;
 }
 
 }  // namespace

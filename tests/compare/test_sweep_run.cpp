@@ -421,9 +421,9 @@ TEST_F(VariedSweepRun, RestartRunsOnlyWhatIsMissing) {
   fs::remove_all(dir_ / "out" / "points" / "H10_D6_tangential_damping_ratio_2");
   const Invocation redo = siloflow(args, dir_ / "redo.log");
   ASSERT_EQ(redo.status, 0) << redo.output;
-  EXPECT_NE(redo.output.find("point H = 10, D = 6, contact.tangential_damping_ratio = 2: DEM started"),
+  EXPECT_NE(redo.output.find("point H = 10, D = 6, contact.tangential_damping_ratio = 2: DEM run 1/1 started"),
             std::string::npos) << redo.output;
-  EXPECT_EQ(redo.output.find("damping_ratio = 0.5: DEM started"), std::string::npos) << redo.output;
+  EXPECT_EQ(redo.output.find("damping_ratio = 0.5: DEM run"), std::string::npos) << redo.output;
   EXPECT_EQ(without_time(json("compare/fits.json")), fits_before);  // the same seed, the same runs
 }
 
