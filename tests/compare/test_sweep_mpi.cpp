@@ -4,7 +4,8 @@
 // ensemble is assembled once all its runs exist, and fits.json, every dem/summary.json and every
 // dem/fields.h5 equal the serial ones bit for bit (only timings and dates differ). A point equals
 // `siloflow dem` of its case (its ensemble run in one go). A point whose DEM results are removed is
-// run again under mpirun, alone, to the same numbers.
+// run again under mpirun, alone, to the same numbers. A sweep interrupted (SIGINT) on 2 ranks once
+// a run is finished continues on 3 ranks without rerunning the finished runs, to the same numbers.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -171,6 +172,27 @@ TEST_F(SweepMpi, ARemovedPointIsRunAgainAloneToTheSameNumbers) {
   EXPECT_EQ(done.size(), static_cast<std::size_t>(kRuns)) << again.output;
   for (const auto& [p, run, rank] : done) EXPECT_EQ(p, 2u) << again.output;
   EXPECT_EQ(dem_summary(point), before);
+}
+
+TEST_F(SweepMpi, AnInterruptedSweepContinuesOnOtherRanksToTheSameNumbers) {
+  ASSERT_EQ(serial_.status, 0) << serial_.output;
+  const fs::path out = dir_ / "interrupted";
+  // SIGINT to mpirun (forwarded to the ranks) once the first run is finished: the ranks checkpoint
+  // the runs in progress and stop.
+  const Invocation stopped = run_command(
+      "( " + std::string(SILOFLOW_MPIEXEC) + " -np 2 --oversubscribe " + SILOFLOW_BINARY_DIR + "/bin/siloflow " +
+          sweep_args("interrupted") + " & pid=$!; for i in $(seq 1 1200); do ls '" + out.string() +
+          "'/points/*/dem/runs/*.done >/dev/null 2>&1 && break; sleep 0.05; done; kill -INT $pid; wait $pid )",
+      dir_ / "interrupted.log");
+  ASSERT_NE(stopped.output.find("done in"), std::string::npos) << stopped.output;
+  const Invocation resumed = mpirun_siloflow(3, sweep_args("interrupted"), dir_ / "resumed.log");
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  const auto finished_before = runs_done(stopped.output).size();
+  EXPECT_EQ(runs_done(resumed.output).size() + finished_before, static_cast<std::size_t>(kRuns) * kPoints.size())
+      << stopped.output << resumed.output;
+  for (const auto& p : kPoints) EXPECT_EQ(dem_summary(out / "points" / p), dem_summary(dir_ / "serial" / "points" / p)) << p;
+  EXPECT_EQ(without_timings(nlohmann::json::parse(read(out / "compare" / "fits.json"))),
+            without_timings(nlohmann::json::parse(read(dir_ / "serial" / "compare" / "fits.json"))));
 }
 
 }  // namespace
