@@ -51,7 +51,10 @@ class ContinuumBatchSolver {
     std::vector<char> msg(reqs.size() * kMessageBytes, 0);
     std::map<std::size_t, int> per_point;
     for (const auto& q : reqs) ++per_point[q.point];
-    const auto base = warm_;  // every solve of this batch starts from the state before it
+    // Every solve of this batch starts from the point's state before it; a point without one (the
+    // first batch of a process, e.g. a resumed calibration) starts from its first converged solve
+    // of this batch once there is one (a nearby parameter set), not each from rest.
+    auto base = warm_;
     for (std::size_t k = 0; k < reqs.size(); ++k) {
       const auto& q = reqs[k];
       if (static_cast<int>(q.point % static_cast<std::size_t>(s_.size)) != s_.rank) continue;
@@ -77,6 +80,7 @@ class ContinuumBatchSolver {
                                                                                                 : std::nan("");
         }
         if (converged && per_point[q.point] == 1) warm_[q.point] = state;
+        if (converged && it == base.end()) base[q.point] = state;
         if (!converged) failure = "did not converge (see " + log_path() + ")";
       } catch (const std::exception& e) {
         failure = e.what();
