@@ -40,7 +40,7 @@ class ContinuumBatchSolver {
  public:
   ContinuumBatchSolver(const Session& s, const fs::path& log_dir) : s_(s), log_dir_(log_dir) {}
 
-  std::vector<silo::PointSolution> operator()(const std::vector<silo::SolveRequest>& reqs) {
+  std::vector<silo::PointSolution> operator()(const std::vector<silo::SolveRequest>& reqs, const silo::SolvedHook& solved) {
     if (!log_.is_open()) {  // on the first solve: invalid input has written nothing
       fs::create_directories(log_dir_);
       log_.open(log_dir_ / ("solver_rank" + std::to_string(s_.rank) + ".log"), std::ios::app);
@@ -87,6 +87,7 @@ class ContinuumBatchSolver {
       }
       std::strncpy(&msg[k * kMessageBytes], failure.c_str(), kMessageBytes - 1);
       log_.flush();
+      if (solved) solved(k, solution(buf, msg, k));  // cached now: an interruption keeps it
     }
     if (s_.mpi) {
       // Each entry is filled by exactly one rank and zero elsewhere: a sum (and a max over the
@@ -95,22 +96,28 @@ class ContinuumBatchSolver {
       MPI_Allreduce(MPI_IN_PLACE, msg.data(), static_cast<int>(msg.size()), MPI_CHAR, MPI_MAX, MPI_COMM_WORLD);
     }
     std::vector<silo::PointSolution> out(reqs.size());
-    for (std::size_t k = 0; k < reqs.size(); ++k) {
-      const double* b = &buf[k * stride];
-      auto& o = out[k];
-      o.converged = b[0] == 1;
-      o.wall_seconds = b[1];
-      o.iterations = static_cast<long>(b[2]);
-      for (std::size_t v = 0; v < keys.size(); ++v) {
-        o.value[keys[v]] = b[3 + v];
-        o.grid_error[keys[v]] = b[3 + keys.size() + v];
-      }
-      o.failure = std::string(&msg[k * kMessageBytes]);
-    }
+    for (std::size_t k = 0; k < reqs.size(); ++k) out[k] = solution(buf, msg, k);
     return out;
   }
 
  private:
+  // Request k's solution from the gathered buffers (the layout of operator()).
+  static silo::PointSolution solution(const std::vector<double>& buf, const std::vector<char>& msg, std::size_t k) {
+    const auto& keys = silo::point_solution_keys();
+    const std::size_t stride = 3 + 2 * keys.size();
+    const double* b = &buf[k * stride];
+    silo::PointSolution o;
+    o.converged = b[0] == 1;
+    o.wall_seconds = b[1];
+    o.iterations = static_cast<long>(b[2]);
+    for (std::size_t v = 0; v < keys.size(); ++v) {
+      o.value[keys[v]] = b[3 + v];
+      o.grid_error[keys[v]] = b[3 + keys.size() + v];
+    }
+    o.failure = std::string(&msg[k * kMessageBytes]);
+    return o;
+  }
+
   const Session& s_;
   fs::path log_dir_;
   std::ofstream log_;
@@ -199,7 +206,7 @@ DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s
   o.jacobian = a.jacobian;
   const fs::path out = dir / "calibration" / o.model;
   o.cache_dir = out / "solves";
-  o.write_cache = s.rank == 0;
+  o.write_cache = true;  // each rank writes the solves it makes (different points, different files)
   if (s.rank == 0) o.progress = [](const std::string& line) { std::cerr << line << "\n"; };
 
   // Free keys: given, or the model's first min(2, residuals) (one residual per point and target).
@@ -278,7 +285,9 @@ DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s
 
   if (before_solving) before_solving();
   ContinuumBatchSolver solver(s, out);
-  const silo::BatchSolver batch = [&](const std::vector<silo::SolveRequest>& r) { return solver(r); };
+  const silo::BatchSolver batch = [&](const std::vector<silo::SolveRequest>& r, const silo::SolvedHook& h) {
+    return solver(r, h);
+  };
   const silo::DischargeCalibrationResult r = silo::calibrate_discharge(points, o, batch);
   if (s.rank == 0) {
     nlohmann::json dj = silo::discharge_calibration_json(r, o, points);

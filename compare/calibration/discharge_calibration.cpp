@@ -187,7 +187,8 @@ void Calibration::load_cache() {
 
 void Calibration::store(const SolveRequest& q, const PointSolution& s, const std::vector<double>& p) {
   cache_[q.key] = s;
-  if (o_.cache_dir.empty() || !o_.write_cache || !s.converged) return;
+  // Written once: by the process that made the solve (the hook), else here after the batch.
+  if (o_.cache_dir.empty() || !o_.write_cache || !s.converged || fs::exists(o_.cache_dir / (q.key + ".json"))) return;
   nlohmann::json j = {{"key", q.key},
                       {"point", points_[q.point].name},
                       {"cell_size", q.c.continuum.cell_size},
@@ -258,7 +259,10 @@ std::vector<std::vector<PointSolution>> Calibration::solve_sets(const std::vecto
   }
   if (!misses.empty()) {
     const auto t0 = std::chrono::steady_clock::now();
-    const std::vector<PointSolution> solved = solve_(misses);
+    const SolvedHook written_at_once = [&](std::size_t k, const PointSolution& sol) {
+      if (k < misses.size()) store(misses[k], sol, sets[miss_set[k]]);
+    };
+    const std::vector<PointSolution> solved = solve_(misses, written_at_once);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     for (std::size_t m = 0; m < misses.size(); ++m) {
       const std::size_t s = miss_set[m];

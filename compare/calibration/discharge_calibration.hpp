@@ -96,9 +96,14 @@ struct SolveRequest {
   std::string key;          // the cache key (a hash of the case as run; set by the calibration)
 };
 
+// Called by a batch solver as soon as it has made request k's solve, on the process that made it
+// (so that an interrupted batch keeps the solves it finished: the calibration writes them to its
+// cache at once).
+using SolvedHook = std::function<void(std::size_t k, const PointSolution&)>;
+
 // Solves a batch; the results in the order of the requests. Collective under MPI: every rank
 // passes the same batch and receives every result.
-using BatchSolver = std::function<std::vector<PointSolution>(const std::vector<SolveRequest>&)>;
+using BatchSolver = std::function<std::vector<PointSolution>(const std::vector<SolveRequest>&, const SolvedHook&)>;
 
 struct DischargeCalibrationOptions {
   std::string model;                              // rheology.model of every solve
@@ -113,7 +118,7 @@ struct DischargeCalibrationOptions {
   double x_tolerance = 1e-3;                      // converged: a step below this of every range,
   double sigma_tolerance = 0.1;                   // or below this many standard errors in every parameter
   std::filesystem::path cache_dir;                // DIR/calibration/<model>/solves (empty: no cache)
-  bool write_cache = true;                        // rank 0 only under MPI
+  bool write_cache = true;                        // the solves this process makes (and, after a batch, any not yet written)
   std::function<void(const std::string&)> progress;  // one line per event (stderr)
 };
 

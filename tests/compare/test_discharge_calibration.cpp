@@ -52,7 +52,7 @@ struct Counter {
 };
 
 BatchSolver analytic(Counter& n) {
-  return [&n](const std::vector<SolveRequest>& reqs) {
+  return [&n](const std::vector<SolveRequest>& reqs, const SolvedHook& solved) {
     std::vector<PointSolution> out;
     for (const auto& q : reqs) {
       if (n.fail_after >= 0 && n.calls >= n.fail_after) throw std::runtime_error("interrupted");
@@ -61,6 +61,7 @@ BatchSolver analytic(Counter& n) {
       s.converged = true;
       for (const auto& k : point_solution_keys()) s.value[k] = s.grid_error[k] = std::nan("");
       s.value["mass_flow_rate"] = model_rate(q.c.silo.orifice, q.c.rheology.mu_s, q.c.rheology.mu_2);
+      if (solved) solved(out.size(), s);
       out.push_back(s);
     }
     return out;
@@ -142,8 +143,8 @@ TEST(DischargeCalibration, BroydenUpdatesReachTheFiniteDifferenceSolutionWithFew
 TEST(DischargeCalibration, ResidualsAreWeightedByBothSidesErrors) {
   auto pts = points({6, 9, 14});
   Counter n;
-  auto solve = [&n](const std::vector<SolveRequest>& reqs) {
-    auto out = analytic(n)(reqs);
+  auto solve = [&n](const std::vector<SolveRequest>& reqs, const SolvedHook&) {
+    auto out = analytic(n)(reqs, {});
     for (auto& s : out) s.grid_error["mass_flow_rate"] = 0.5;  // the continuum's error, absolute
     return out;
   };
@@ -161,8 +162,8 @@ TEST(DischargeCalibration, ResidualsAreWeightedByBothSidesErrors) {
 
 TEST(DischargeCalibration, PointsWithoutAGridErrorBorrowTheNearestRelativeError) {
   Counter n;
-  auto solve = [&n](const std::vector<SolveRequest>& reqs) {
-    auto out = analytic(n)(reqs);
+  auto solve = [&n](const std::vector<SolveRequest>& reqs, const SolvedHook&) {
+    auto out = analytic(n)(reqs, {});
     for (std::size_t k = 0; k < reqs.size(); ++k)  // only D = 14 has a 2h estimate: 2 % of its m_f
       if (reqs[k].c.silo.orifice == 14) out[k].grid_error["mass_flow_rate"] = 0.02 * out[k].value["mass_flow_rate"];
     return out;
@@ -222,10 +223,9 @@ TEST(DischargeCalibration, ARerunSolvesNothingAndAnInterruptedOneResumes) {
   Counter rest;
   const auto r3 = calibrate_discharge(points({6, 9, 14}), o, analytic(rest));
   ASSERT_EQ(r3.status, "ok");
-  // The solves of the batch in flight when it stopped are lost (a batch is stored when it
-  // returns): at most one Jacobian's, 2 parameters x 3 points.
-  EXPECT_GE(rest.calls, first.calls - first.calls / 2);
-  EXPECT_LE(rest.calls, first.calls - first.calls / 2 + 6);
+  // Every solve finished before the interruption is cached as it is made (the batch solver's
+  // hook), the batch in flight included: the rerun makes exactly the rest.
+  EXPECT_EQ(rest.calls, first.calls - first.calls / 2);
   EXPECT_DOUBLE_EQ(r3.value[0], r1.value[0]);
   fs::remove_all(cache);
   fs::remove_all(cache2);
