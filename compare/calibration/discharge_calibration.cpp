@@ -733,13 +733,16 @@ DischargeCalibrationResult Calibration::run() {
       // Its Gauss-Newton step (J^T J)^-1 J^T f must pass the convergence test.
       Eigen::VectorXd f(static_cast<Eigen::Index>(f_final.size()));
       for (std::size_t i = 0; i < f_final.size(); ++i) f(static_cast<Eigen::Index>(i)) = f_final[i];
-      const Eigen::VectorXd step = -(*C) * (J.transpose() * f);
+      const Eigen::VectorXd gn = -(*C) * (J.transpose() * f);
       double worst = 0;  // the step in units of the convergence test's threshold
       for (std::size_t j = 0; j < np; ++j) {
         const auto jj = static_cast<Eigen::Index>(j);
-        const double range = o_.free[j].upper - o_.free[j].lower;
-        worst = std::max(worst, std::min(std::abs(step(jj)) / (o_.sigma_tolerance * std::sqrt(std::abs((*C)(jj, jj)))),
-                                         std::abs(step(jj)) / (o_.x_tolerance * range)));
+        const auto& fp = o_.free[j];
+        // The step the bounds allow: a minimum beyond a bound is the bound (reported at_bound when
+        // the search gets there), not a reason to search on.
+        const double step = std::clamp(p[j] + gn(jj), fp.lower, fp.upper) - p[j];
+        worst = std::max(worst, std::min(std::abs(step) / (o_.sigma_tolerance * std::sqrt(std::abs((*C)(jj, jj)))),
+                                         std::abs(step) / (o_.x_tolerance * (fp.upper - fp.lower))));
       }
       if (worst <= 1) {
         say("calibrate: the finite-difference Jacobian at " + parameters_text(p) + " confirms the solution");
@@ -812,7 +815,7 @@ DischargeCalibrationResult Calibration::run() {
     }
     if (!r_.converged) {
       r_.status = "not_converged";
-      r_.message = "the fit did not converge in " + std::to_string(o_.max_iterations) + " iterations (" + r_.gsl_reason +
+      r_.message = "the fit did not converge in " + std::to_string(r_.iterations) + " iterations (" + r_.gsl_reason +
                    "); rerun with a larger --max-iterations: the solves so far are cached";
       return r_;
     }
