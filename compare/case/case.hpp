@@ -47,7 +47,14 @@ struct DemSpec {
 };
 
 struct CoarseGrainingSpec {
-  double width = 1.0;  // w: side of the Heaviside (square) cells [d]
+  double width = 1.0;  // w: side of the Heaviside (square) cells and of the output grid's cells [d]
+  // How a grain's contributions are spread (dem/cg_kernel.hpp, physics.md section 6.1):
+  // "heaviside" (the paper's square cells), "lucy" or "gaussian" (smooth, evaluated at the
+  // output grid's cell centres, velocity gradients from the kernel's derivative).
+  std::string kernel = "heaviside";
+  double lucy_cutoff = 1.5;      // c: support radius of the Lucy kernel [d]
+  double gaussian_sigma = 0.5;   // standard deviation of the Gaussian [d]
+  double gaussian_cutoff = 3.0;  // the Gaussian's support radius, in units of gaussian_sigma
   double critical_gradient = 0.01;  // |dv_y/dy| that defines the transition point [sqrt(g/d)]
 };
 

@@ -156,7 +156,22 @@ const std::vector<KeyDef>& schema() {
     k.push_back(make_key("dem", "checkpoint_interval", &C::dem, &DemSpec::checkpoint_interval, "s",
                          non_negative(), "wall-clock seconds between checkpoints; 0 = on signal only"));
     k.push_back(make_key("coarse_graining", "width", &C::coarse_graining, &CoarseGrainingSpec::width,
-                         "d", positive(), "side w of the square Heaviside cells"));
+                         "d", positive(), "side w of the square Heaviside cells and of the output grid's cells"));
+    k.push_back(make_key("coarse_graining", "kernel", &C::coarse_graining, &CoarseGrainingSpec::kernel,
+                         "", Range{},
+                         "how grains are spread over the grid: the paper's Heaviside cells, or a smooth "
+                         "kernel at the cell centres (gradients from its derivative)",
+                         {"heaviside", "lucy", "gaussian"}));
+    k.push_back(make_key("coarse_graining", "lucy_cutoff", &C::coarse_graining,
+                         &CoarseGrainingSpec::lucy_cutoff, "d", positive(),
+                         "kernel = lucy: support radius c of W = 5/(pi c^2) (1 + 3 r/c) (1 - r/c)^3"));
+    k.push_back(make_key("coarse_graining", "gaussian_sigma", &C::coarse_graining,
+                         &CoarseGrainingSpec::gaussian_sigma, "d", positive(),
+                         "kernel = gaussian: standard deviation sigma"));
+    k.push_back(make_key("coarse_graining", "gaussian_cutoff", &C::coarse_graining,
+                         &CoarseGrainingSpec::gaussian_cutoff, "sigma", Range{1, kInf, false, true},
+                         "kernel = gaussian: support radius in units of sigma (shifted to 0 there, "
+                         "renormalised)"));
     k.push_back(make_key("coarse_graining", "critical_gradient", &C::coarse_graining,
                          &CoarseGrainingSpec::critical_gradient, "sqrt(g/d)", positive(),
                          "|dv_y/dy| that defines the transition point y_t"));

@@ -86,6 +86,16 @@ TEST(CaseFile, OutOfRangeValues) {
   EXPECT_EQ(error_key("[continuum]\nwall_slip_velocity = -0.1\n"), "continuum.wall_slip_velocity");
   EXPECT_EQ(error_key("[continuum]\nwall_friction_limit = -0.1\n"), "continuum.wall_friction_limit");
   EXPECT_EQ(error_key("[continuum]\nwall = \"rate_dependent\"\nwall_slip_velocity = 0.05\n"), "");
+  // The coarse-graining kernels (dem/cg_kernel.hpp): a known name, positive widths, a Gaussian
+  // cutoff of at least one sigma.
+  EXPECT_EQ(error_key("[coarse_graining]\nkernel = \"box\"\n"), "coarse_graining.kernel");
+  EXPECT_EQ(error_key("[coarse_graining]\nkernel = 1\n"), "coarse_graining.kernel");
+  EXPECT_EQ(error_key("[coarse_graining]\nlucy_cutoff = 0.0\n"), "coarse_graining.lucy_cutoff");
+  EXPECT_EQ(error_key("[coarse_graining]\ngaussian_sigma = -0.5\n"), "coarse_graining.gaussian_sigma");
+  EXPECT_EQ(error_key("[coarse_graining]\ngaussian_cutoff = 0.5\n"), "coarse_graining.gaussian_cutoff");
+  EXPECT_EQ(error_key("", {"coarse_graining.kernel=gauss"}), "coarse_graining.kernel");
+  for (const char* k : {"heaviside", "lucy", "gaussian"})
+    EXPECT_EQ(error_key(std::string("[coarse_graining]\nkernel = \"") + k + "\"\n"), "") << k;
 }
 
 TEST(CaseFile, CrossFieldRules) {
