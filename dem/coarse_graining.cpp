@@ -2,8 +2,11 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "compare/fields/derived_fields.hpp"
+#include "dem/cg_kernel.hpp"
+#include "dem/coarse_graining_kernel.hpp"
 
 namespace silo::dem {
 
@@ -19,13 +22,16 @@ FieldGrid coarse_graining_grid(const Case& c) {
   return g;
 }
 
-CoarseSums::CoarseSums(const FieldGrid& g)
+CoarseSums::CoarseSums(const FieldGrid& g, SumsLayout l)
     : grid(g),
-      cells(kChannels * g.size(), 0.0),
+      layout(l),
+      cells(channels(l) * g.size(), 0.0),
       base_fy(g.nx, 0.0),
       wall(kWallChannels * g.ny + kWallTotals, 0.0) {}
 
 void CoarseSums::add(const CoarseSums& other) {
+  if (other.layout != layout || other.cells.size() != cells.size())
+    throw std::invalid_argument("coarse-graining sums of different grids or kernels cannot be combined");
   for (std::size_t k = 0; k < cells.size(); ++k) cells[k] += other.cells[k];
   for (std::size_t k = 0; k < base_fy.size(); ++k) base_fy[k] += other.base_fy[k];
   for (std::size_t k = 0; k < wall.size(); ++k) wall[k] += other.wall[k];
@@ -33,6 +39,8 @@ void CoarseSums::add(const CoarseSums& other) {
 }
 
 void CoarseSums::subtract(const CoarseSums& other) {
+  if (other.layout != layout || other.cells.size() != cells.size())
+    throw std::invalid_argument("coarse-graining sums of different grids or kernels cannot be combined");
   for (std::size_t k = 0; k < cells.size(); ++k) cells[k] -= other.cells[k];
   for (std::size_t k = 0; k < base_fy.size(); ++k) base_fy[k] -= other.base_fy[k];
   for (std::size_t k = 0; k < wall.size(); ++k) wall[k] -= other.wall[k];
@@ -84,6 +92,8 @@ void add_side_wall_contact(CoarseSums& sums, const Particles& p, const WallConta
 }  // namespace
 
 void accumulate_snapshot(const SiloSystem& s, CoarseSums& sums) {
+  if (sums.layout != SumsLayout::heaviside)
+    throw std::invalid_argument("accumulate_snapshot: the sums were made for a smooth kernel");
   const Particles& p = s.particles();
   const FieldGrid& g = sums.grid;
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -100,8 +110,15 @@ void accumulate_snapshot(const SiloSystem& s, CoarseSums& sums) {
   }
   for (const PairContactRecord& c : s.pair_contacts())
     add_branch(sums, p.x[c.j], p.y[c.j], p.x[c.i], p.y[c.i], c.fx, c.fy);
-  for (const WallContactRecord& c : s.wall_contacts()) {
+  for (const WallContactRecord& c : s.wall_contacts())
     add_branch(sums, c.px, c.py, p.x[c.i], p.y[c.i], c.fx, c.fy);
+  accumulate_wall_records(s, sums);
+}
+
+void accumulate_wall_records(const SiloSystem& s, CoarseSums& sums) {
+  const Particles& p = s.particles();
+  const FieldGrid& g = sums.grid;
+  for (const WallContactRecord& c : s.wall_contacts()) {
     if (c.kind == WallKind::base) {
       const double bin = std::floor((c.px - g.x0) / g.dx);
       if (bin >= 0 && bin < static_cast<double>(g.nx)) sums.base_fy[static_cast<std::size_t>(bin)] += c.fy;
@@ -112,11 +129,28 @@ void accumulate_snapshot(const SiloSystem& s, CoarseSums& sums) {
   ++sums.snapshots;
 }
 
+CoarseGraining::CoarseGraining(const Case& c)
+    : grid_(coarse_graining_grid(c)), kernel_(make_cg_kernel(c.coarse_graining)) {}
+
+CoarseGraining::~CoarseGraining() = default;
+
+CoarseSums CoarseGraining::empty_sums() const {
+  return CoarseSums(grid_, kernel_ ? SumsLayout::kernel : SumsLayout::heaviside);
+}
+
+void CoarseGraining::accumulate(const SiloSystem& s, CoarseSums& sums) const {
+  if (kernel_) accumulate_kernel_snapshot(s, *kernel_, sums);
+  else accumulate_snapshot(s, sums);
+}
+
 FieldSet fields_from_sums(const CoarseSums& sums) {
   const FieldGrid& g = sums.grid;
   const std::size_t n = g.size();
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const double norm = 1.0 / (static_cast<double>(std::max<std::size_t>(sums.snapshots, 1)) * g.dx * g.dy);
+  const bool kernel = sums.layout == SumsLayout::kernel;
+  const double snapshots = static_cast<double>(std::max<std::size_t>(sums.snapshots, 1));
+  // Heaviside cell sums are per cell, kernel sums already per unit area.
+  const double norm = kernel ? 1.0 / snapshots : 1.0 / (snapshots * g.dx * g.dy);
   FieldSet fs;
   fs.grid = g;
   auto make = [&](const char* name, const char* unit, const char* description) -> std::vector<double>& {
@@ -126,7 +160,8 @@ FieldSet fields_from_sums(const CoarseSums& sums) {
     f.value.assign(n, nan);
     return f.value;
   };
-  auto& phi = make("phi", "1", "packing fraction (grain area of centres in the cell / cell area)");
+  auto& phi = make("phi", "1", kernel ? "packing fraction (kernel-weighted grain area per unit area)"
+                                     : "packing fraction (grain area of centres in the cell / cell area)");
   auto& rho = make("density", "rho", "mass density");
   auto& vx = make("vx", "sqrt(g d)", "mass-weighted velocity, x");
   auto& vy = make("vy", "sqrt(g d)", "mass-weighted velocity, y");
@@ -159,6 +194,7 @@ FieldSet fields_from_sums(const CoarseSums& sums) {
     sxy[c] = kxy[c] + cxy[c];
     syy[c] = kyy[c] + cyy[c];
   }
+  if (kernel) add_kernel_velocity_gradient(sums, fs);  // before the derived fields, which use it
   add_derived_fields(fs);
   return fs;
 }

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 #include "compare/case/case.hpp"
@@ -28,6 +29,16 @@ FieldGrid coarse_graining_grid(const Case& c);
 enum Channel : std::size_t {
   kMass, kArea, kMomX, kMomY, kKinXX, kKinXY, kKinYY, kConXX, kConXY, kConYX, kConYY, kChannels
 };
+// Sums made with a smooth kernel (coarse_graining_kernel.hpp) have six more channels after these:
+// the kernel-derivative sums grad rho and grad (rho V), i.e. sum m grad W and sum m v_a grad W.
+enum GradientChannel : std::size_t {
+  kDMassDx = kChannels, kDMassDy, kDMomXDx, kDMomXDy, kDMomYDx, kDMomYDy, kKernelChannels
+};
+// How the per-cell sums were made. heaviside: over the grains whose centre is in the cell (divided
+// by the cell area at the end), kChannels channels. kernel: kernel-weighted sums at the cell
+// centres, already per unit area, kKernelChannels channels. Fixed by the number of channels, so
+// the run records (checkpoints, finished runs, MPI messages) need no more than the cells.
+enum class SumsLayout { heaviside, kernel };
 
 // Side-wall channels, each grid.ny bins of height dy, both walls summed. Signs (folded by the
 // left-right mirror symmetry): shear = the wall's vertical force on the grain (upward positive,
@@ -45,24 +56,50 @@ enum WallTotal : std::size_t { kWallLoadsSideFy, kWallShearOutside, kWallTotals 
 
 struct CoarseSums {
   FieldGrid grid;
-  std::vector<double> cells;    // kChannels * grid.size()
+  SumsLayout layout = SumsLayout::heaviside;
+  std::vector<double> cells;    // channels(layout) * grid.size()
   std::vector<double> base_fy;  // grid.nx bins of width dx along x: summed vertical base force
   std::vector<double> wall;     // kWallChannels * grid.ny side-wall bins, then kWallTotals
   std::size_t snapshots = 0;
 
-  explicit CoarseSums(const FieldGrid& g = {});
-  double& at(Channel ch, std::size_t cell) { return cells[ch * grid.size() + cell]; }
-  double at(Channel ch, std::size_t cell) const { return cells[ch * grid.size() + cell]; }
+  explicit CoarseSums(const FieldGrid& g = {}, SumsLayout l = SumsLayout::heaviside);
+  static std::size_t channels(SumsLayout l) {
+    return l == SumsLayout::heaviside ? std::size_t{kChannels} : std::size_t{kKernelChannels};
+  }
+  double& at(std::size_t ch, std::size_t cell) { return cells[ch * grid.size() + cell]; }
+  double at(std::size_t ch, std::size_t cell) const { return cells[ch * grid.size() + cell]; }
   double& wall_at(WallChannel ch, std::size_t bin) { return wall[ch * grid.ny + bin]; }
   double wall_at(WallChannel ch, std::size_t bin) const { return wall[ch * grid.ny + bin]; }
   double& wall_total(WallTotal t) { return wall[kWallChannels * grid.ny + t]; }
   double wall_total(WallTotal t) const { return wall[kWallChannels * grid.ny + t]; }
-  void add(const CoarseSums& other);       // same grid
-  void subtract(const CoarseSums& other);  // same grid (leave-one-out ensembles)
+  void add(const CoarseSums& other);       // same grid and layout
+  void subtract(const CoarseSums& other);  // same grid and layout (leave-one-out ensembles)
 };
 
-// Adds one snapshot of `s` (its last recorded contacts, see SiloSystem::advance_and_record).
+// Adds one snapshot of `s` (its last recorded contacts, see SiloSystem::advance_and_record) with
+// Heaviside cells; `sums` must have the heaviside layout.
 void accumulate_snapshot(const SiloSystem& s, CoarseSums& sums);
+
+// The part of a snapshot every layout shares: the base load per x bin, the side-wall bins and the
+// recorded side-wall force; counts the snapshot.
+void accumulate_wall_records(const SiloSystem& s, CoarseSums& sums);
+
+class CgKernel;
+
+// The case's coarse graining: its grid and its kernel (coarse_graining.kernel; none for the
+// Heaviside cells). What a discharge run uses, so that it need not know which kernel it is.
+class CoarseGraining {
+ public:
+  explicit CoarseGraining(const Case& c);
+  ~CoarseGraining();
+  const FieldGrid& grid() const { return grid_; }
+  CoarseSums empty_sums() const;
+  void accumulate(const SiloSystem& s, CoarseSums& sums) const;
+
+ private:
+  FieldGrid grid_;
+  std::unique_ptr<const CgKernel> kernel_;
+};
 
 // Fraction of the segment p -> q inside each grid cell it crosses; calls visit(cell, fraction)
 // for the cells inside the grid (fractions of the parts outside the grid are dropped).
@@ -71,7 +108,9 @@ void for_each_segment_cell(const FieldGrid& g, double px, double py, double qx, 
                            Visit&& visit);
 
 // Averaged fields from the sums: phi, density, vx, vy, sigma_k_*, sigma_c_*, sigma_* (total,
-// xy the symmetric part), then the derived fields of compare/fields/derived_fields.hpp.
+// xy the symmetric part), then the derived fields of compare/fields/derived_fields.hpp. Kernel
+// sums (layout kernel) go to fields_from_kernel_sums (coarse_graining_kernel.hpp), which adds
+// the velocity gradient from the kernel's derivative.
 FieldSet fields_from_sums(const CoarseSums& sums);
 
 // The base stress profile sigma_yy^b(x_k) = <base force in bin k> / w.

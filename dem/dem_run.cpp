@@ -340,7 +340,7 @@ EnsembleFields ensemble_fields(const Case& c, const std::vector<RunResult>& runs
   if (runs.size() >= 2) {
     out.replicas = "runs";
     for (const RunResult& r : runs) {
-      CoarseSums sum(r.field_blocks.front().grid);
+      CoarseSums sum(r.field_blocks.front().grid, r.field_blocks.front().layout);
       for (const CoarseSums& b : r.field_blocks) sum.add(b);
       replicas.push_back(std::move(sum));
     }
@@ -348,7 +348,7 @@ EnsembleFields ensemble_fields(const Case& c, const std::vector<RunResult>& runs
     out.replicas = "blocks of dem.block_time within the single run";
     replicas = runs.front().field_blocks;
   }
-  CoarseSums total(replicas.front().grid);
+  CoarseSums total(replicas.front().grid, replicas.front().layout);
   for (const CoarseSums& r : replicas) total.add(r);
 
   out.fields = fields_from_sums(total);

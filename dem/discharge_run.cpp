@@ -192,7 +192,7 @@ RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progres
   const auto samples = std::llround(c.dem.average_time / c.dem.sample_interval);
   const auto per_block = static_cast<std::size_t>(
       std::max<long long>(1, std::llround(c.dem.block_time / c.dem.sample_interval)));
-  const FieldGrid grid = coarse_graining_grid(c);
+  const CoarseGraining coarse_graining(c);
   Clock::time_point discharge_wall0 = Clock::now();
   auto wall = [&] { return st.wall_before + seconds_since(wall0); };
   auto discharge_wall = [&] {
@@ -247,9 +247,9 @@ RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progres
       }
       case Phase::average: {
         if (st.samples_done % static_cast<std::int64_t>(per_block) == 0)
-          res.field_blocks.emplace_back(grid);
+          res.field_blocks.push_back(coarse_graining.empty_sums());
         s.advance_and_record(c.dem.sample_interval);
-        accumulate_snapshot(s, res.field_blocks.back());
+        coarse_graining.accumulate(s, res.field_blocks.back());
         const double m = s.take_outflow_mass();
         st.total_mass += m;
         res.sample_time.push_back(s.time());
@@ -349,6 +349,11 @@ RunResult load_run(ArchiveReader& rd) {
   for (std::uint64_t k = 0; k < blocks; ++k) {
     CoarseSums b(rd.get<FieldGrid>());
     rd.get(b.cells);
+    // The layout is fixed by the number of channels (coarse_graining.hpp, SumsLayout).
+    if (b.cells.size() == CoarseSums::channels(SumsLayout::kernel) * b.grid.size())
+      b.layout = SumsLayout::kernel;
+    else if (b.cells.size() != CoarseSums::channels(SumsLayout::heaviside) * b.grid.size())
+      throw std::runtime_error("a DEM run record's cell sums do not match its grid (a damaged file)");
     rd.get(b.base_fy);
     rd.get(b.wall);
     if (b.wall.size() != kWallChannels * b.grid.ny + kWallTotals)

@@ -80,7 +80,13 @@ std::vector<double> partial_y(const FieldGrid& grid, const std::vector<double>& 
   return out;
 }
 
+bool has_velocity_gradient_fields(const FieldSet& fs) {
+  return fs.has("dvx_dx") && fs.has("dvx_dy") && fs.has("dvy_dx") && fs.has("dvy_dy");
+}
+
 VelocityGradient velocity_gradient(const FieldSet& fs) {
+  if (has_velocity_gradient_fields(fs))
+    return {fs.at("dvx_dx").value, fs.at("dvx_dy").value, fs.at("dvy_dx").value, fs.at("dvy_dy").value};
   const auto& vx = fs.at("vx").value;
   const auto& vy = fs.at("vy").value;
   return {partial_x(fs.grid, vx), partial_y(fs.grid, vx), partial_x(fs.grid, vy),
@@ -137,7 +143,8 @@ void add_derived_fields(FieldSet& fs) {
   if (velocity) {
     const VelocityGradient grad = velocity_gradient(fs);
     gammadot = shear_rate(strain_rate(grad));
-    fs.fields["dvy_dy"] = Field{"sqrt(g/d)", "d v_y / d y, central differences", grad.dvy_dy, {}};
+    if (!has_velocity_gradient_fields(fs))  // a kernel's gradient (and its stderr) stays as it is
+      fs.fields["dvy_dy"] = Field{"sqrt(g/d)", "d v_y / d y, central differences", grad.dvy_dy, {}};
     fs.fields["shear_rate"] =
         Field{"sqrt(g/d)", "gammadot = sqrt(2 G:G), G the deviator of D = (grad v + grad v^T)/2",
               gammadot, {}};

@@ -32,10 +32,13 @@ namespace silo {
 std::vector<double> partial_x(const FieldGrid& grid, const std::vector<double>& f);
 std::vector<double> partial_y(const FieldGrid& grid, const std::vector<double>& f);
 
-// Velocity gradient per cell (from the fields vx, vy; throws std::out_of_range if one is missing).
+// Velocity gradient per cell: the fields dvx_dx, dvx_dy, dvy_dx, dvy_dy when all four are in the
+// set (a smooth coarse-graining kernel's derivative, dem/coarse_graining_kernel.hpp), else the
+// differences above of the fields vx, vy (throws std::out_of_range if one is missing).
 struct VelocityGradient {
   std::vector<double> dvx_dx, dvx_dy, dvy_dx, dvy_dy;
 };
+bool has_velocity_gradient_fields(const FieldSet& fs);
 VelocityGradient velocity_gradient(const FieldSet& fs);
 
 // Strain-rate tensor D per cell (symmetric: xy = yx).
@@ -54,7 +57,7 @@ double effective_friction(double sigma_xx, double sigma_xy, double sigma_yy);  /
 std::vector<double> shear_rate(const StrainRate& d);
 
 // Adds (or replaces) the derived fields whose inputs are present:
-//   shear_rate, dvy_dy            from vx, vy                       [sqrt(g/d)]
+//   shear_rate, dvy_dy            from vx, vy (or the four gradient fields, which are kept)
 //   pressure                      from sigma_xx, sigma_yy           [rho g d]
 //   mu_effective                  from sigma_xx, sigma_xy, sigma_yy [1]
 //   inertial_number               from vx, vy, sigma_xx, sigma_yy   [1]

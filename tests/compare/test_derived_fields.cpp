@@ -42,6 +42,30 @@ TEST(DerivedFields, SimpleShearGivesShearRateA) {
   EXPECT_FALSE(s.has("pressure"));  // no stress fields, nothing stress-derived
 }
 
+TEST(DerivedFields, GivenVelocityGradientFieldsAreUsedAndKept) {
+  // A smooth coarse-graining kernel supplies the four gradient fields (its own derivative): they
+  // replace the differences of vx, vy (here a shear the cells' differences would give as 0.37)
+  // and dvy_dy keeps its values and standard error.
+  FieldSet s = velocity_set(kGrid, [](double, double y) { return 0.37 * y; }, [](double, double) { return 0.0; });
+  const std::size_t n = kGrid.size();
+  s.fields["dvx_dx"] = Field{"sqrt(g/d)", "", std::vector<double>(n, 0.0), {}};
+  s.fields["dvx_dy"] = Field{"sqrt(g/d)", "", std::vector<double>(n, 0.2), {}};
+  s.fields["dvy_dx"] = Field{"sqrt(g/d)", "", std::vector<double>(n, 0.0), {}};
+  s.fields["dvy_dy"] = Field{"sqrt(g/d)", "kernel", std::vector<double>(n, -0.05), std::vector<double>(n, 0.01)};
+  ASSERT_TRUE(has_velocity_gradient_fields(s));
+  add_derived_fields(s);
+  // D_xx = 0, D_yy = -0.05, D_xy = 0.1: gammadot = 2 sqrt(0.025^2 + 0.1^2).
+  for (double v : s.at("shear_rate").value) EXPECT_NEAR(v, 2 * std::hypot(0.025, 0.1), 1e-15);
+  EXPECT_EQ(s.at("dvy_dy").description, "kernel");
+  EXPECT_EQ(s.at("dvy_dy").stderr_value.size(), n);
+  for (double v : s.at("dvy_dy").value) EXPECT_EQ(v, -0.05);
+  // Without all four, the differences of vx and vy again.
+  s.fields.erase("dvy_dx");
+  add_derived_fields(s);
+  for (double v : s.at("shear_rate").value) EXPECT_NEAR(v, 0.37, 1e-12);
+  for (double v : s.at("dvy_dy").value) EXPECT_NEAR(v, 0.0, 1e-12);
+}
+
 TEST(DerivedFields, PureExtension) {
   const double e = 0.2;  // v = (e x, -e y): D = diag(e, -e), G = D, gammadot = 2 |e|
   FieldSet s = velocity_set(kGrid, [&](double x, double) { return e * x; },
