@@ -38,6 +38,15 @@ inline Case wide_box_case(double dt = 1e-4) {
   return c;
 }
 
+// The wide box narrowed to W x H with monodisperse grains: for lattices and gases filling the box.
+inline Case lattice_box_case(double width, double height) {
+  Case c = wide_box_case();
+  c.silo.width = width;
+  c.silo.fill_height = height;
+  c.grains.polydispersity = 0;
+  return c;
+}
+
 // Index of the grain with identity `id` (the neighbour list re-sorts the arrays).
 inline std::size_t index_of(const SiloSystem& s, std::int64_t id) {
   const auto& ids = s.particles().id;

@@ -38,13 +38,7 @@ TEST(SegmentFractions, SumToOneAndLandInTheCellsCrossed) {
   EXPECT_DOUBLE_EQ(frac[g.index(6, 2)], 0.5);
 }
 
-Case lattice_case(double width, double height) {
-  Case c = testing::wide_box_case();
-  c.silo.width = width;
-  c.silo.fill_height = height;
-  c.grains.polydispersity = 0;
-  return c;
-}
+Case lattice_case(double width, double height) { return testing::lattice_box_case(width, height); }
 
 TEST(SquareLattice, UniformCompressionGivesTheExactStress) {
   // Grains of diameter d = 1 + eps on a square lattice of spacing a = 1 aligned with the cells:
