@@ -8,8 +8,9 @@
 // r = r_i - r_p the branch from the partner's centre (or the wall contact point) r_p to the grain
 // centre r_i, f the force on grain i. psi is Gauss-Legendre quadrature over the part of the
 // branch inside the support, split at the point closest to r_c (where the integrand is least
-// smooth): 2 x 8 points, relative error below 1e-9 against a 4000-point Simpson rule for both
-// kernels (tests/dem/test_cg_kernels.cpp). The sums are already per unit area; the fields divide
+// smooth): 2 x 8 points, error against adaptive Simpson 1e-11 of the peak psi for the Gaussian
+// and 2e-7 for Lucy, whose r^3 term is nearly |t - t0|^3 on a branch passing close to r_c
+// (tests/dem/test_cg_kernels.cpp). The sums are already per unit area; the fields divide
 // by the number of snapshots only. The base and side-wall records are binned as with the
 // Heaviside cells (accumulate_wall_records).
 #pragma once
