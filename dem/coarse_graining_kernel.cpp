@@ -23,7 +23,8 @@ double line_integral(const CgKernel& k, double ax, double ay, double rx, double 
   for (std::size_t n = 0; n < kGLx.size(); ++n)
     for (const double sgn : {-1.0, 1.0}) {
       const double s = mid + sgn * half * kGLx[n];
-      sum += kGLw[n] * k.value(std::hypot(ax + s * rx, ay + s * ry));
+      const double x = ax + s * rx, y = ay + s * ry;
+      sum += kGLw[n] * k.value(std::sqrt(x * x + y * y));  // not hypot: 5x slower, and no overflow here
     }
   return half * sum;
 }
@@ -89,8 +90,9 @@ void accumulate_kernel_snapshot(const SiloSystem& s, const CgKernel& k, CoarseSu
       const double sy = g.y_centre(static_cast<std::size_t>(j)) - y;
       for (long i = i0; i <= i1; ++i) {
         const double sx = g.x_centre(static_cast<std::size_t>(i)) - x;
-        const double r = std::hypot(sx, sy);
-        if (r >= c) continue;
+        const double r2 = sx * sx + sy * sy;
+        if (r2 >= c * c) continue;
+        const double r = std::sqrt(r2);
         const std::size_t cell = g.index(static_cast<std::size_t>(i), static_cast<std::size_t>(j));
         const double mw = m * k.value(r);
         const double mg = m * k.derivative_over_r(r);  // m grad W = mg (sx, sy)
