@@ -531,6 +531,7 @@ int main(int argc, char** argv) {
           for (auto& r : runs)
             if (r.kind == "case") r.label = r.model + " (mu(I) calibrated from the cells, calibration/)";
         comparison["verdict"] = silo::verdict_json({dir}, runs);
+        comparison["verdict"]["calibration_consistency"] = silo::calibration_consistency(dir);
         comparison["verdict"].erase("warnings");  // explained with the summary's nulls
         for (auto& r : silo::verdict_null_reasons("verdict.")) null_reasons.push_back(std::move(r));
       } catch (const std::exception& e) {

@@ -564,6 +564,7 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
     if (!dirs.empty()) {
       try {
         comparison["verdict"] = silo::verdict_json(dirs, silo::find_verdict_runs(sweep_dir, dirs));
+        comparison["verdict"]["calibration_consistency"] = silo::calibration_consistency(sweep_dir);
         comparison["verdict"].erase("warnings");  // explained below under "verdict."
       } catch (const std::exception& e) {
         std::cerr << "warning: sweep: no verdict: " << e.what() << "\n";

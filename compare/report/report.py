@@ -422,7 +422,9 @@ def verdict_section(compare: dict | None, figdir: Path, notes: list[str], h: str
         out += [f"<p>Cell calibration against discharge calibration of each model ({esc(criterion)}):</p>",
                 table(["model", "status", "parameter", "cells", "discharge", "z", "note"], crows, left=3)]
     figs, skipped = verdict_figures.verdict_figure(v, figdir)
-    notes.extend(skipped)
+    # A single point has no m_f(D) or m_f(H) to draw: nothing is missing then.
+    if max((len(r.get("points", [])) for r in v["runs"]), default=0) > 1:
+        notes.extend(skipped)
     out += [embed(f) for f in figs]
     return out
 
