@@ -41,6 +41,7 @@ siloflow_add_test(test_compare_discharge_calibration SOURCES test_discharge_cali
 siloflow_add_test(test_compare_discharge_calibration_run SOURCES test_discharge_calibration_run.cpp LABELS case
                   LIBS silo::compare TIMEOUT 300)
 add_dependencies(test_compare_discharge_calibration_run siloflow)
+target_compile_definitions(test_compare_discharge_calibration_run PRIVATE SILOFLOW_MPIEXEC="${MPIEXEC_EXECUTABLE}")
 # The verdict against hand-computed agreement, chi2, goal and ranking.
 siloflow_add_test(test_compare_verdict SOURCES test_verdict.cpp LABELS unit LIBS silo::compare TIMEOUT 60)
 # run and sweep --calibrated --target discharge through the program on a tiny silo, and

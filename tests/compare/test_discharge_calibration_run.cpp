@@ -14,6 +14,7 @@
 
 namespace fs = std::filesystem;
 using silo::testing::read;
+using silo::testing::run_command;
 using silo::testing::siloflow;
 
 namespace {
@@ -92,6 +93,38 @@ TEST(DischargeCalibrationRun, MuOfIRoundTripRecoversMu2) { round_trip("mu_of_I",
 
 TEST(DischargeCalibrationRun, NonlocalRoundTripRecoversTheAmplitude) {
   round_trip("nonlocal", "rheology.nonlocal_A", 0.48, 0.8);
+}
+
+TEST(DischargeCalibrationRun, UnderMpirunEachRankCachesItsSolvesAndTheFitIsTheSerialOne) {
+  const fs::path dir = make_synthetic("mpi", "mu_of_I", "rheology.mu_2", 0.75, {4, 6, 8});
+  std::ofstream(dir / "start.toml") << "[rheology]\nmu_2 = 0.6\n";
+  const std::string args = "calibrate '" + dir.string() + "' --target discharge --model mu_of_I --free rheology.mu_2 "
+                           "--start '" + (dir / "start.toml").string() + "'";
+  ASSERT_EQ(siloflow(args, dir / "serial.log").status, 0);
+  const auto serial = nlohmann::json::parse(read(dir / "calibration" / "mu_of_I" / "discharge.json"));
+  fs::remove_all(dir / "calibration");
+  const std::string mpirun = std::string(SILOFLOW_MPIEXEC) + " -np 2 --oversubscribe " + SILOFLOW_BINARY_DIR + "/bin/siloflow ";
+  const auto r = run_command(mpirun + args, dir / "mpi.log");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto j = nlohmann::json::parse(read(dir / "calibration" / "mu_of_I" / "discharge.json"));
+  ASSERT_EQ(j["status"], "ok");
+  // The points' warm starts differ between the two layouts (rank 1 solves D = 6 alone), so the
+  // solutions agree to the steady solver's tolerance (1e-5), far inside the 1 % data errors.
+  const double v = j["parameters"][0]["value"].get<double>(), e = j["parameters"][0]["stderr"].get<double>();
+  EXPECT_LT(std::abs(v - serial["parameters"][0]["value"].get<double>()), 0.01 * e);
+  // Every solve made is in the cache (rank 1's written by rank 1 as it finished), and a rerun
+  // under mpirun solves nothing.
+  std::size_t made = 0;
+  for (const auto& sv : j["solves"])
+    if (!sv["cached"].get<bool>()) {
+      ++made;
+      EXPECT_TRUE(fs::exists(dir / "calibration" / "mu_of_I" / "solves" / (sv["key"].get<std::string>() + ".json")))
+          << sv["point"];
+    }
+  EXPECT_GT(made, 0u);
+  const auto again = run_command(mpirun + args, dir / "mpi_again.log");
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_NE(again.output.find(" 0 solves made"), std::string::npos) << again.output;
 }
 
 TEST(DischargeCalibrationRun, MoreParametersThanPointsIsRefusedWithExit1AndTheReason) {
