@@ -480,6 +480,7 @@ struct Settings {
   double relax_phi = 1.0;   // under-relaxation of the compressible model's Phi(I) per iteration
   double relax_g = 0.1;     // and of the nonlocal model's fluidity (docs/continuum-numerics.md section 12),
   double relax_g_min = 0.02;   // halved down to this when the fluidity stops converging
+  double relax_g_grow = 1.0;   // and multiplied by this (up to relax_g) after 10 iterations of steady decrease (1: never)
   PetscBool newton = PETSC_FALSE;  // the viscous Newton tangent (section 13) once du/u < newton_switch
   double newton_switch = 1e-2;
   bool profile = false;
@@ -527,6 +528,9 @@ PetscErrorCode read_settings(SteadyCtx& c, Settings& s) {
   if (set) s.relax_g = r;
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_relax_fluidity_min", &r, &set));
   if (set) s.relax_g_min = r;
+  PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_relax_fluidity_grow", &r, &set));
+  if (set) s.relax_g_grow = r;
+  PetscCheck(s.relax_g_grow >= 1, c.comm, PETSC_ERR_ARG_OUTOFRANGE, "-steady_relax_fluidity_grow must be >= 1");
   PetscCheck(s.relax_phi > 0 && s.relax_phi <= 1 && s.relax_g > 0 && s.relax_g <= 1, c.comm,
              PETSC_ERR_ARG_OUTOFRANGE, "-steady_relax_phi and -steady_relax_fluidity must be in (0, 1]");
   PetscCheck(s.relax_g_min > 0 && s.relax_g_min <= s.relax_g, c.comm, PETSC_ERR_ARG_OUTOFRANGE,
@@ -580,6 +584,7 @@ PetscErrorCode describe(SteadyCtx& c, SolverOutput& o, const Settings& s) {
                                    {"steady_relax_phi", num(s.relax_phi)},
                                    {"steady_relax_fluidity", num(s.relax_g)},
                                    {"steady_relax_fluidity_min", num(s.relax_g_min)},
+                                   {"steady_relax_fluidity_grow", num(s.relax_g_grow)},
                                    {"steady_newton", s.newton ? "true" : "false"},
                                    {"steady_newton_switch", num(s.newton_switch)},
                                    {"steady_newton_alpha", num(c.newton_alpha)}});
@@ -685,6 +690,18 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
           if (rank == 0 && cfg.progress_every > 0)
             progress << "continuum steady iteration " << k << ": fluidity relaxation halved to " << relax_g
                      << " (the fluidity change stalled at " << field_change << ")\n";
+        } else if (s.relax_g_grow > 1 && n > 20 && k - last_cut >= 10 && relax_g < s.relax_g) {
+          // The linear tail: a change that fell at every one of the last 10 iterations is stable at
+          // this relaxation, and may be at a larger one (a halving follows if not).
+          bool falling = true;
+          for (std::size_t m = n - 10; m < n; ++m) falling = falling && g_changes[m] < g_changes[m - 1];
+          if (falling) {
+            relax_g = std::min(s.relax_g, s.relax_g_grow * relax_g);
+            last_cut = k;
+            if (rank == 0 && cfg.progress_every > 0)
+              progress << "continuum steady iteration " << k << ": fluidity relaxation raised to " << relax_g
+                       << " (the fluidity change fell steadily to " << field_change << ")\n";
+          }
         }
       }
       if (compressible) {
