@@ -486,6 +486,48 @@ struct Settings {
   bool profile = false;
 };
 
+// The nonlocal model's fluidity relaxation, adapted (docs/continuum-numerics.md section 12):
+// halved (down to relax_g_min) whenever the fluidity change has not fallen at all over the last 10
+// iterations (measured: 0.1 converges the demo in 79 iterations, the H = 250 silo needs 0.02-0.05,
+// and a fixed 0.02 costs the demo 2.5x the iterations); with relax_g_grow > 1, raised by it (up to
+// relax_g) after 10 iterations in which the change fell at every one: the linear tail is stable at
+// this relaxation and may be at a larger one (a halving follows if not).
+class FluidityRelaxation {
+ public:
+  explicit FluidityRelaxation(const Settings& s) : s_(s), value_(s.relax_g) {}
+  double value() const { return value_; }
+  // Records iteration k's fluidity change; returns what was adapted (for the progress), or "".
+  std::string observe(int k, double change) {
+    changes_.push_back(change);
+    const std::size_t n = changes_.size();
+    if (n <= 20 || k - last_change_ < 10) return "";
+    std::ostringstream line;
+    if (changes_[n - 1] >= changes_[n - 11] && value_ > s_.relax_g_min) {
+      value_ = std::max(s_.relax_g_min, 0.5 * value_);
+      line << "fluidity relaxation halved to " << value_ << " (the fluidity change stalled at " << change << ")";
+    } else if (s_.relax_g_grow > 1 && value_ < s_.relax_g && falling_over_last(10)) {
+      value_ = std::min(s_.relax_g, s_.relax_g_grow * value_);
+      line << "fluidity relaxation raised to " << value_ << " (the fluidity change fell steadily to " << change << ")";
+    } else {
+      return "";
+    }
+    last_change_ = k;
+    return line.str();
+  }
+
+ private:
+  bool falling_over_last(std::size_t m) const {
+    const std::size_t n = changes_.size();
+    for (std::size_t i = n - m; i < n; ++i)
+      if (!(changes_[i] < changes_[i - 1])) return false;
+    return true;
+  }
+  const Settings& s_;
+  double value_;
+  std::vector<double> changes_;
+  int last_change_ = 0;
+};
+
 PetscErrorCode read_settings(SteadyCtx& c, Settings& s) {
   PetscFunctionBeginUser;
   PetscReal r = 0;
@@ -663,13 +705,7 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
     } phi_guard{&phi_old}, z_guard{&z_old};
     // max |target - current| of the relaxed field (phi, or g / max g) in the last iteration
     double field_change = 0;
-    // The nonlocal model's fluidity relaxation, adapted: halved (down to relax_g_min) whenever the
-    // fluidity change has not fallen at all over the last 10 iterations (measured: 0.1 converges
-    // the demo in 79 iterations, the H = 250 silo needs 0.02-0.05, and a fixed 0.02 costs the demo
-    // 2.5x the iterations).
-    double relax_g = s.relax_g;
-    std::vector<double> g_changes;
-    int last_cut = 0;
+    FluidityRelaxation relax_g(s);
     Residual res;
     bool newton = false;  // the tangent is on (Settings::newton and du/u below newton_switch)
     for (int k = 1; k <= cfg.max_picard_iterations; ++k) {
@@ -681,28 +717,10 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
         return dt;
       };
       if (fluidity && k > 1) {
-        check(update_fluidity(c, *fluidity, relax_g, field_change), "update_fluidity");
-        g_changes.push_back(field_change);
-        const std::size_t n = g_changes.size();
-        if (n > 20 && k - last_cut >= 10 && g_changes[n - 1] >= g_changes[n - 11] && relax_g > s.relax_g_min) {
-          relax_g = std::max(s.relax_g_min, 0.5 * relax_g);
-          last_cut = k;
-          if (rank == 0 && cfg.progress_every > 0)
-            progress << "continuum steady iteration " << k << ": fluidity relaxation halved to " << relax_g
-                     << " (the fluidity change stalled at " << field_change << ")\n";
-        } else if (s.relax_g_grow > 1 && n > 20 && k - last_cut >= 10 && relax_g < s.relax_g) {
-          // The linear tail: a change that fell at every one of the last 10 iterations is stable at
-          // this relaxation, and may be at a larger one (a halving follows if not).
-          bool falling = true;
-          for (std::size_t m = n - 10; m < n; ++m) falling = falling && g_changes[m] < g_changes[m - 1];
-          if (falling) {
-            relax_g = std::min(s.relax_g, s.relax_g_grow * relax_g);
-            last_cut = k;
-            if (rank == 0 && cfg.progress_every > 0)
-              progress << "continuum steady iteration " << k << ": fluidity relaxation raised to " << relax_g
-                       << " (the fluidity change fell steadily to " << field_change << ")\n";
-          }
-        }
+        check(update_fluidity(c, *fluidity, relax_g.value(), field_change), "update_fluidity");
+        const std::string adapted = relax_g.observe(k, field_change);
+        if (!adapted.empty() && rank == 0 && cfg.progress_every > 0)
+          progress << "continuum steady iteration " << k << ": " << adapted << "\n";
       }
       if (compressible) {
         check(VecCopy(c.Phil, phi_old), "VecCopy");

@@ -97,15 +97,22 @@ void collapse_blocks(RunResult& run) {
   run.field_blocks.resize(std::min<std::size_t>(run.field_blocks.size(), 1));
 }
 
+// DIR/dem/runs/run_NNNN.done: a finished run's result.
+std::filesystem::path done_file(const std::filesystem::path& out_dir, std::int64_t r) {
+  return run_file(out_dir, "runs", r, "done");
+}
+
+RunResult load_finished_run(const std::filesystem::path& done) {
+  const std::string bytes = read_bytes(done);
+  ArchiveReader rd(bytes, done.string());
+  return load_run(rd);
+}
+
 RunResult one_run(const Case& c, std::int64_t r, Progress* progress, const EnsembleControl& ctl) {
   if (ctl.out_dir.empty()) return run_discharge(c, r, progress);
-  const auto done = run_file(ctl.out_dir, "runs", r, "done");
+  const auto done = done_file(ctl.out_dir, r);
   const auto ckpt = run_file(ctl.out_dir, "checkpoints", r, "ckpt");
-  if (ctl.resume && std::filesystem::exists(done)) {
-    const std::string bytes = read_bytes(done);
-    ArchiveReader rd(bytes, done.string());
-    return load_run(rd);
-  }
+  if (ctl.resume && std::filesystem::exists(done)) return load_finished_run(done);
   if (!ctl.resume) {
     std::filesystem::remove(done);
     std::filesystem::remove(ckpt);
@@ -240,7 +247,7 @@ EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress,
 }
 
 bool run_finished(const std::filesystem::path& out_dir, std::int64_t run) {
-  return std::filesystem::exists(run_file(out_dir, "runs", run, "done"));
+  return std::filesystem::exists(done_file(out_dir, run));
 }
 
 void run_into(const Case& c, std::int64_t run, Progress* progress, const EnsembleControl& control) {
@@ -255,13 +262,11 @@ EnsembleResult ensemble_of_finished_runs(const Case& c, const std::filesystem::p
   std::vector<RunResult> runs;
   double run_seconds = 0;
   for (std::int64_t r = 0; r < c.dem.runs; ++r) {
-    const auto done = run_file(out_dir, "runs", r, "done");
+    const auto done = done_file(out_dir, r);
     if (!std::filesystem::exists(done))
       throw std::runtime_error("the ensemble of " + out_dir.string() + " lacks run " + std::to_string(r) +
                                " (" + done.string() + ")");
-    const std::string bytes = read_bytes(done);
-    ArchiveReader rd(bytes, done.string());
-    runs.push_back(kept(c, load_run(rd)));
+    runs.push_back(kept(c, load_finished_run(done)));
     run_seconds += runs.back().wall_seconds;
   }
   EnsembleResult e = combine_runs(c, std::move(runs));

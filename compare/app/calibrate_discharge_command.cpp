@@ -222,7 +222,6 @@ DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s
     auto [key, range] = parse_bound(b);
     bounds.insert_or_assign(key, range);
   }
-  // Starting values: the model's cell calibration when it has been made, else the case's.
   // Starting values: a [rheology] file given, the model's cell calibration when it has been made,
   // else the case's.
   fs::path start_file;
@@ -292,16 +291,7 @@ DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s
   if (s.rank == 0) {
     nlohmann::json dj = silo::discharge_calibration_json(r, o, points);
     // Beside the model's cell calibration, when there is one (issue 10 item 2).
-    const fs::path cells_file = out / "cells" / "calibration.json";
-    nlohmann::json cells = nullptr;
-    if (fs::exists(cells_file)) {
-      try {
-        cells = silo::read_json_file(cells_file);
-      } catch (const std::exception& e) {
-        std::cerr << "calibrate: " << e.what() << " (not compared with the discharge calibration)\n";
-      }
-    }
-    dj["cell_consistency"] = silo::cell_discharge_consistency(cells, cells_file, r, o);
+    dj["cell_consistency"] = silo::cell_consistency_of(out, dj);
     silo::write_file_atomically(out / "discharge.json", dj.dump(1) + "\n");
     if (!r.value.empty()) silo::write_file_atomically(out / "rheology.toml", silo::discharge_rheology_toml(r, o, points));
     // The verdict over every model run of DIR, this calibration included.

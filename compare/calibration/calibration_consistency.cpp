@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <string>
+#include <vector>
 
+#include "compare/io/json_file.hpp"
 #include "compare/io/null_warnings.hpp"
 
 namespace silo {
@@ -18,11 +21,14 @@ double number_at(const nlohmann::json& j, const char* key) {
   return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>() : kNaN;
 }
 
-}  // namespace
+struct FittedParameter {
+  std::string key;
+  double value = 0, stderr_ = 0;
+};
 
-nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std::filesystem::path& cells_file,
-                                          const std::vector<FittedParameter>& fitted, const std::string& why_none,
-                                          const std::map<std::string, double>& held) {
+nlohmann::json consistency(const nlohmann::json& cells, const std::filesystem::path& cells_file,
+                           const std::vector<FittedParameter>& fitted, const std::string& why_none,
+                           const std::map<std::string, double>& held) {
   nlohmann::json out = {{"criterion", "per free parameter z = (discharge - cells) / sqrt(stderr_discharge^2 + "
                                       "stderr_cells^2), the errors taken as independent; consistent when |z| <= 2"},
                         {"cell_calibration", cells_file.string()},
@@ -80,14 +86,7 @@ nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std
   return out;
 }
 
-nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std::filesystem::path& cells_file,
-                                          const DischargeCalibrationResult& r, const DischargeCalibrationOptions& o) {
-  std::vector<FittedParameter> fitted;
-  if (r.value.size() == r.free.size())
-    for (std::size_t j = 0; j < r.free.size(); ++j)
-      fitted.push_back({r.free[j].key, r.value[j], j < r.error.size() ? r.error[j] : kNaN});
-  return cell_discharge_consistency(cells, cells_file, fitted, r.status + ": " + r.message, o.fixed);
-}
+}  // namespace
 
 nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std::filesystem::path& cells_file,
                                           const nlohmann::json& discharge) {
@@ -101,9 +100,21 @@ nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std
   std::map<std::string, double> held;
   for (const auto& [k, v] : fixed.items())
     if (v.is_number()) held[k] = v.get<double>();
-  return cell_discharge_consistency(cells, cells_file, fitted,
-                                    discharge.value("status", std::string("?")) + ": " + discharge.value("message", std::string()),
-                                    held);
+  return consistency(cells, cells_file, fitted,
+                     discharge.value("status", std::string("?")) + ": " + discharge.value("message", std::string()), held);
+}
+
+nlohmann::json cell_consistency_of(const std::filesystem::path& model_dir, const nlohmann::json& discharge) {
+  const std::filesystem::path f = model_dir / "cells" / "calibration.json";
+  nlohmann::json cells = nullptr;
+  try {
+    if (std::filesystem::exists(f)) cells = read_json_file(f);
+  } catch (const std::exception& e) {
+    nlohmann::json out = cell_discharge_consistency(nullptr, f, discharge);
+    out["reason"] = std::string("the cell calibration cannot be read: ") + e.what();
+    return out;
+  }
+  return cell_discharge_consistency(cells, f, discharge);
 }
 
 }  // namespace silo

@@ -11,38 +11,25 @@
 #pragma once
 
 #include <filesystem>
-#include <map>
-#include <string>
-#include <vector>
 
 #include <nlohmann/json.hpp>
 
-#include "compare/calibration/discharge_calibration.hpp"
 
 namespace silo {
 
-// One fitted parameter of a discharge calibration.
-struct FittedParameter {
-  std::string key;
-  double value = 0, stderr_ = 0;
-};
-
 // `cells`: the cell calibration's calibration.json (null when there is none); `cells_file` its path
-// (for the output); `fitted` the discharge fit's parameters (empty when it has none: `why_none`
-// says why); `held` the keys the search held (the start file's). Returns discharge.json's
+// (for the output); `discharge`: the discharge calibration as discharge.json holds it (its
+// `parameters` with value and stderr, `fixed`, `status`, `message`). Returns discharge.json's
 // `cell_consistency`: `status` ("consistent", "inconsistent", "cell_calibration_failed" (compared
 // all the same, its message in `reason`), or "not_compared" with `reason`), `criterion`,
 // `cell_calibration`, `largest_abs_z`, `parameters` (per key: cells, cells_stderr, discharge,
 // discharge_stderr, difference, relative_difference, z, consistent), `held` (keys held at the
 // cell values: equal by construction).
 nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std::filesystem::path& cells_file,
-                                          const std::vector<FittedParameter>& fitted, const std::string& why_none,
-                                          const std::map<std::string, double>& held);
-
-// The same from a discharge calibration's result and options, or from its discharge.json.
-nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std::filesystem::path& cells_file,
-                                          const DischargeCalibrationResult& r, const DischargeCalibrationOptions& o);
-nlohmann::json cell_discharge_consistency(const nlohmann::json& cells, const std::filesystem::path& cells_file,
                                           const nlohmann::json& discharge);
+
+// The same with the cell calibration read from MODEL_DIR/cells/calibration.json (absent: none; a
+// damaged file: not_compared, its error the reason).
+nlohmann::json cell_consistency_of(const std::filesystem::path& model_dir, const nlohmann::json& discharge);
 
 }  // namespace silo

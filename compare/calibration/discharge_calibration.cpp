@@ -141,10 +141,17 @@ class Calibration {
   std::vector<double> residuals(const std::vector<PointSolution>& sol, std::vector<ResidualEntry>* entries) const;
   double k_of(const ResidualSlot& s, const std::vector<PointSolution>& sol, double* err) const;
   std::vector<double> p_of(const gsl_vector* x) const;
-  std::vector<std::vector<double>> jacobian_p(const std::vector<double>& p, const std::vector<double>& f0);
+  Eigen::MatrixXd jacobian_p(const std::vector<double>& p, const std::vector<double>& f0);
   // The Jacobian at p (residuals f there): the last one when taken at p, else Broyden's update of
   // it (jacobian = "broyden", and finite_difference not required), else forward differences.
   const Eigen::MatrixXd& jacobian_at(const std::vector<double>& p, const std::vector<double>& f, bool finite_difference);
+  // GSL's iterations from its current state until a convergence test holds, GSL stops or `it`
+  // reaches max_iterations (r_.converged, r_.gsl_reason, r_.iterations; p_last: the last iterate).
+  void iterate(gsl_multifit_nlinear_workspace* w, std::vector<double>& p_last, int& it);
+  // The Gauss-Newton step -(J^T J)^-1 J^T f at p, clamped to the bounds, in units of the
+  // convergence test's threshold (<= 1: the test holds): the check of a Broyden solution.
+  double gauss_newton_excess(const std::vector<double>& p, const std::vector<double>& f, const Eigen::MatrixXd& J,
+                             const Eigen::MatrixXd& C) const;
   DischargeEvaluation evaluation(const std::vector<PointSolution>& sol, double cell_size) const;
   std::string parameters_text(const std::vector<double>& p) const;
 
@@ -458,7 +465,7 @@ std::vector<double> Calibration::p_of(const gsl_vector* x) const {
   return p;
 }
 
-std::vector<std::vector<double>> Calibration::jacobian_p(const std::vector<double>& p, const std::vector<double>& f0) {
+Eigen::MatrixXd Calibration::jacobian_p(const std::vector<double>& p, const std::vector<double>& f0) {
   const std::size_t np = p.size();
   std::vector<std::vector<double>> sets;
   std::vector<double> steps;
@@ -486,13 +493,13 @@ std::vector<std::vector<double>> Calibration::jacobian_p(const std::vector<doubl
                           parameters_text(p));
       sol[j] = s1[0];
     }
-  std::vector<std::vector<double>> J(f0.size(), std::vector<double>(np));
+  Eigen::MatrixXd J(static_cast<Eigen::Index>(f0.size()), static_cast<Eigen::Index>(np));
   for (std::size_t j = 0; j < np; ++j) {
     const auto fj = residuals(sol[j], nullptr);
     for (std::size_t i = 0; i < f0.size(); ++i) {
       if (!std::isfinite(fj[i]))
         throw SolveFailed("residual " + slots_[i].target + " is not finite at the step of " + o_.free[j].key);
-      J[i][j] = (fj[i] - f0[i]) / steps[j];
+      J(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = (fj[i] - f0[i]) / steps[j];
     }
   }
   return J;
@@ -525,11 +532,7 @@ const Eigen::MatrixXd& Calibration::jacobian_at(const std::vector<double>& p, co
       return jac_->J;
     }
   }
-  const auto Jp = jacobian_p(p, f);
-  JacobianState s{p, f, Eigen::MatrixXd(nf, np), true};
-  for (Eigen::Index i = 0; i < nf; ++i)
-    for (Eigen::Index j = 0; j < np; ++j) s.J(i, j) = Jp[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
-  jac_ = std::move(s);
+  jac_ = JacobianState{p, f, jacobian_p(p, f), true};
   ++r_.jacobians_fd;
   return jac_->J;
 }
@@ -578,6 +581,86 @@ int df_callback(const gsl_vector* x, void* data, gsl_matrix* J) {
     self.pending_ = std::current_exception();
     return GSL_EBADFUNC;
   }
+}
+
+void Calibration::iterate(gsl_multifit_nlinear_workspace* w, std::vector<double>& p_last, int& it) {
+  const std::size_t np = o_.free.size();
+  int info = 0;
+  while (it < o_.max_iterations) {
+    ++it;
+    const int status = gsl_multifit_nlinear_iterate(w);
+    if (pending_) std::rethrow_exception(std::exchange(pending_, nullptr));
+    r_.iterations = it;
+    const gsl_vector* fcur = gsl_multifit_nlinear_residual(w);
+    double chi2 = 0;
+    for (std::size_t i = 0; i < current_f_.size(); ++i) {
+      current_f_[i] = gsl_vector_get(fcur, i);
+      chi2 += current_f_[i] * current_f_[i];
+    }
+    const auto p = p_of(gsl_multifit_nlinear_position(w));
+    say("calibrate: iteration " + std::to_string(it) + ": " + parameters_text(p) + "; chi2 " + short_number(chi2) +
+        "; solves " + std::to_string(r_.solves_made) + " made, " + std::to_string(r_.solves_cached) + " cached");
+    if (status == GSL_ENOPROG) {  // no step reduces chi2 any more: a minimum to the solver's precision
+      r_.converged = true;
+      r_.gsl_reason = "no further progress (the trust region found no step that lowers chi2)";
+      return;
+    }
+    if (status) {
+      r_.gsl_reason = gsl_strerror(status);
+      return;
+    }
+    // Converged when the last step moved no parameter by more than x_tolerance of its bounds'
+    // range (GSL's own xtol is relative to |x|, which is near 0 at mid-range), or GSL's
+    // gradient test holds.
+    double moved = 0;
+    for (std::size_t j = 0; j < np; ++j)
+      moved = std::max(moved, std::abs(p[j] - p_last[j]) / (o_.free[j].upper - o_.free[j].lower));
+    const bool accepted = p != p_last;
+    // The step against the parameters' statistical precision: sigma_x from (J^T J)^-1 of GSL's
+    // Jacobian at the new iterate (x coordinates, as the step).
+    const gsl_matrix* Jx = gsl_multifit_nlinear_jac(w);
+    Eigen::MatrixXd J(static_cast<Eigen::Index>(Jx->size1), static_cast<Eigen::Index>(np));
+    for (std::size_t i = 0; i < Jx->size1; ++i)
+      for (std::size_t j = 0; j < np; ++j) J(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = gsl_matrix_get(Jx, i, j);
+    const auto Cx = normal_inverse(J);
+    const gsl_vector* xn = gsl_multifit_nlinear_position(w);
+    bool below_sigma = accepted && Cx.has_value();
+    for (std::size_t j = 0; j < np && below_sigma; ++j) {
+      const double dx = std::abs(gsl_vector_get(xn, j) - to_x(p_last[j], o_.free[j]));
+      const auto jj = static_cast<Eigen::Index>(j);
+      below_sigma = dx < o_.sigma_tolerance * std::sqrt(std::abs((*Cx)(jj, jj)));
+    }
+    p_last = p;
+    if (accepted && (moved < o_.x_tolerance || below_sigma)) {
+      r_.converged = true;
+      r_.gsl_reason = moved < o_.x_tolerance
+                          ? "small step (below " + short_number(o_.x_tolerance) + " of every parameter's range)"
+                          : "small step (below " + short_number(o_.sigma_tolerance) + " standard errors in every parameter)";
+      return;
+    }
+    if (gsl_multifit_nlinear_test(1e-12, 1e-8, 0.0, &info, w) == GSL_SUCCESS && info == 2) {
+      r_.converged = true;
+      r_.gsl_reason = "small gradient (gtol)";
+      return;
+    }
+  }
+  if (!r_.converged && r_.gsl_reason.empty()) r_.gsl_reason = "reached --max-iterations";
+}
+
+double Calibration::gauss_newton_excess(const std::vector<double>& p, const std::vector<double>& f,
+                                        const Eigen::MatrixXd& J, const Eigen::MatrixXd& C) const {
+  const Eigen::VectorXd gn = -C * (J.transpose() * Eigen::Map<const Eigen::VectorXd>(f.data(), static_cast<Eigen::Index>(f.size())));
+  double worst = 0;
+  for (std::size_t j = 0; j < p.size(); ++j) {
+    const auto jj = static_cast<Eigen::Index>(j);
+    const auto& fp = o_.free[j];
+    // The step the bounds allow: a minimum beyond a bound is the bound (reported at_bound when the
+    // search gets there), not a reason to search on.
+    const double step = std::clamp(p[j] + gn(jj), fp.lower, fp.upper) - p[j];
+    worst = std::max(worst, std::min(std::abs(step) / (o_.sigma_tolerance * std::sqrt(std::abs(C(jj, jj)))),
+                                     std::abs(step) / (o_.x_tolerance * (fp.upper - fp.lower))));
+  }
+  return worst;
 }
 
 DischargeEvaluation Calibration::evaluation(const std::vector<PointSolution>& sol, double cell_size) const {
@@ -650,122 +733,46 @@ DischargeCalibrationResult Calibration::run() {
     for (double v : current_f_) chi2 += v * v;
     say("calibrate: iteration 0: " + parameters_text(p0) + "; chi2 " + short_number(chi2) + " (" +
         std::to_string(slots_.size()) + " residuals)");
-    int info = 0;
     std::vector<double> p_last = p0;
     int it = 0;
     std::optional<Eigen::MatrixXd> C;  // the covariance at the solution, in p
+    std::vector<double> p;             // the solution
+    std::vector<std::vector<PointSolution>> fin;  // its solves
     for (int round = 0;; ++round) {
       // (Re)started at x: GSL evaluates f and the Jacobian there (both known after a restart).
       rethrow(gsl_multifit_nlinear_init(x.get(), &fdf, w.get()), "gsl_multifit_nlinear_init");
-      while (it < o_.max_iterations) {
-        ++it;
-        const int status = gsl_multifit_nlinear_iterate(w.get());
-        if (pending_) std::rethrow_exception(std::exchange(pending_, nullptr));
-        r_.iterations = it;
-        const gsl_vector* fcur = gsl_multifit_nlinear_residual(w.get());
-        for (std::size_t i = 0; i < current_f_.size(); ++i) current_f_[i] = gsl_vector_get(fcur, i);
-        chi2 = 0;
-        for (double v : current_f_) chi2 += v * v;
-        const auto p = p_of(gsl_multifit_nlinear_position(w.get()));
-        say("calibrate: iteration " + std::to_string(it) + ": " + parameters_text(p) + "; chi2 " + short_number(chi2) +
-            "; solves " + std::to_string(r_.solves_made) + " made, " + std::to_string(r_.solves_cached) + " cached");
-        if (status == GSL_ENOPROG) {  // no step reduces chi2 any more: a minimum to the solver's precision
-          r_.converged = true;
-          r_.gsl_reason = "no further progress (the trust region found no step that lowers chi2)";
-          break;
-        }
-        if (status) {
-          r_.gsl_reason = gsl_strerror(status);
-          break;
-        }
-        // Converged when the last step moved no parameter by more than x_tolerance of its bounds'
-        // range (GSL's own xtol is relative to |x|, which is near 0 at mid-range), or GSL's
-        // gradient test holds.
-        double moved = 0;
-        for (std::size_t j = 0; j < np; ++j)
-          moved = std::max(moved, std::abs(p[j] - p_last[j]) / (o_.free[j].upper - o_.free[j].lower));
-        const bool accepted = p != p_last;
-        // The step against the parameters' statistical precision: sigma_x from (J^T J)^-1 of GSL's
-        // Jacobian at the new iterate (x coordinates, as the step).
-        bool below_sigma = accepted;
-        {
-          const gsl_matrix* Jx = gsl_multifit_nlinear_jac(w.get());
-          Eigen::MatrixXd J(static_cast<Eigen::Index>(Jx->size1), static_cast<Eigen::Index>(np));
-          for (std::size_t i = 0; i < Jx->size1; ++i)
-            for (std::size_t j = 0; j < np; ++j)
-              J(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = gsl_matrix_get(Jx, i, j);
-          const auto Cx = normal_inverse(J);
-          const gsl_vector* xn = gsl_multifit_nlinear_position(w.get());
-          if (!Cx) below_sigma = false;
-          for (std::size_t j = 0; j < np && Cx; ++j) {
-            const double dx = std::abs(gsl_vector_get(xn, j) - to_x(p_last[j], o_.free[j]));
-            const auto jj = static_cast<Eigen::Index>(j);
-            below_sigma = below_sigma && dx < o_.sigma_tolerance * std::sqrt(std::abs((*Cx)(jj, jj)));
-          }
-        }
-        p_last = p;
-        if (accepted && (moved < o_.x_tolerance || below_sigma)) {
-          r_.converged = true;
-          r_.gsl_reason = moved < o_.x_tolerance
-                              ? "small step (below " + short_number(o_.x_tolerance) + " of every parameter's range)"
-                              : "small step (below " + short_number(o_.sigma_tolerance) + " standard errors in every parameter)";
-          break;
-        }
-        if (gsl_multifit_nlinear_test(1e-12, 1e-8, 0.0, &info, w.get()) == GSL_SUCCESS && info == 2) {
-          r_.converged = true;
-          r_.gsl_reason = "small gradient (gtol)";
-          break;
-        }
-      }
-      if (!r_.converged && r_.gsl_reason.empty()) r_.gsl_reason = "reached --max-iterations";
-
+      iterate(w.get(), p_last, it);
       // The covariance in p: (J_p^T J_p)^-1 of a finite-difference Jacobian at the solution (the
       // residuals are already weighted), never of a Broyden update.
       gsl_vector_memcpy(x.get(), gsl_multifit_nlinear_position(w.get()));
-      const auto p = p_of(x.get());
-      const auto fin = solve_sets({p}, o_.search_cell_size, false, ok);
+      p = p_of(x.get());
+      fin = solve_sets({p}, o_.search_cell_size, false, ok);
       const auto f_final = residuals(fin[0], nullptr);
       const bool was_fd = jac_ && jac_->p == p && jac_->finite_difference;
       const Eigen::MatrixXd& J = jacobian_at(p, f_final, true);
       C = normal_inverse(J);
       if (!r_.converged || was_fd || !C || o_.jacobian != "broyden") break;
       // A solution found on updated Jacobians: is it one on the finite-difference Jacobian too?
-      // Its Gauss-Newton step (J^T J)^-1 J^T f must pass the convergence test.
-      Eigen::VectorXd f(static_cast<Eigen::Index>(f_final.size()));
-      for (std::size_t i = 0; i < f_final.size(); ++i) f(static_cast<Eigen::Index>(i)) = f_final[i];
-      const Eigen::VectorXd gn = -(*C) * (J.transpose() * f);
-      double worst = 0;  // the step in units of the convergence test's threshold
-      for (std::size_t j = 0; j < np; ++j) {
-        const auto jj = static_cast<Eigen::Index>(j);
-        const auto& fp = o_.free[j];
-        // The step the bounds allow: a minimum beyond a bound is the bound (reported at_bound when
-        // the search gets there), not a reason to search on.
-        const double step = std::clamp(p[j] + gn(jj), fp.lower, fp.upper) - p[j];
-        worst = std::max(worst, std::min(std::abs(step) / (o_.sigma_tolerance * std::sqrt(std::abs((*C)(jj, jj)))),
-                                         std::abs(step) / (o_.x_tolerance * (fp.upper - fp.lower))));
-      }
-      if (worst <= 1) {
+      const double excess = gauss_newton_excess(p, f_final, J, *C);
+      if (excess <= 1) {
         say("calibrate: the finite-difference Jacobian at " + parameters_text(p) + " confirms the solution");
         break;
       }
+      r_.converged = false;
       if (round >= kMaxBroydenRestarts || it >= o_.max_iterations) {
-        r_.converged = false;
         r_.gsl_reason = "the finite-difference Jacobian at the solution of the Broyden search still asks for a step " +
-                        short_number(worst) + " times the convergence test's";
+                        short_number(excess) + " times the convergence test's";
         break;
       }
       ++r_.broyden_restarts;
-      say("calibrate: the finite-difference Jacobian at " + parameters_text(p) + " asks for a step " + short_number(worst) +
+      say("calibrate: the finite-difference Jacobian at " + parameters_text(p) + " asks for a step " + short_number(excess) +
           " times the convergence test's; the search goes on from there");
-      r_.converged = false;
       r_.gsl_reason.clear();
       current_f_ = f_final;
       p_last = p;
     }
 
-    const auto p = p_of(x.get());
     r_.value = p;
-    const auto fin = solve_sets({p}, o_.search_cell_size, false, ok);
     const bool invertible = C.has_value();
     if (!invertible) C = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(np), static_cast<Eigen::Index>(np), kNaN);
     r_.covariance.assign(np, std::vector<double>(np));

@@ -260,8 +260,7 @@ nlohmann::json calibration_consistency(const fs::path& dir) {
       if (!j.is_object()) continue;
       // Computed from the files as they are now (a cell calibration made after the discharge one
       // counts).
-      const fs::path cells_file = e.path() / "cells" / "calibration.json";
-      nlohmann::json c = cell_discharge_consistency(read_if(cells_file), cells_file, j);
+      nlohmann::json c = cell_consistency_of(e.path(), j);
       c["model"] = j.value("model", e.path().filename().string());
       found.emplace_back(c["model"].get<std::string>(), std::move(c));
     }

@@ -275,14 +275,12 @@ TEST(DischargeCalibration, CacheKeysAreStableAndSeeTheCase) {
 
 namespace {
 
-// A discharge result with mu_2 = value +- error, and a cell calibration with mu_2 0.70 +- 0.03
-// and I0 0.22 (held in the discharge search).
-DischargeCalibrationResult discharge_result(double value, double error) {
-  DischargeCalibrationResult r;
-  r.free = {{"rheology.mu_2", 0.61, 2.0, 0.7}};
-  r.value = {value};
-  r.error = {error};
-  return r;
+// A discharge calibration (as discharge.json holds it) with mu_2 = value +- error and I0 0.22
+// held, and a cell calibration with mu_2 0.70 +- 0.03 and I0 0.22.
+nlohmann::json discharge_result(double value, double error) {
+  return {{"parameters", {{{"key", "rheology.mu_2"}, {"value", value}, {"stderr", error}}}},
+          {"fixed", {{"rheology.I0", 0.22}}},
+          {"status", "ok"}};
 }
 
 nlohmann::json cells_json(bool ok) {
@@ -295,23 +293,20 @@ nlohmann::json cells_json(bool ok) {
 }  // namespace
 
 TEST(CalibrationConsistency, TheDifferenceInCombinedStandardErrorsDecides) {
-  DischargeCalibrationOptions o;
-  o.model = "mu_of_I";
-  o.fixed = {{"rheology.I0", 0.22}};
   // z = (0.75 - 0.70) / sqrt(0.04^2 + 0.03^2) = 0.05 / 0.05 = 1: consistent.
-  auto c = cell_discharge_consistency(cells_json(true), "cells/calibration.json", discharge_result(0.75, 0.04), o);
+  auto c = cell_discharge_consistency(cells_json(true), "cells/calibration.json", discharge_result(0.75, 0.04));
   EXPECT_EQ(c["status"], "consistent");
   ASSERT_EQ(c["parameters"].size(), 1u);
   EXPECT_NEAR(c["parameters"][0]["z"].get<double>(), 1.0, 1e-12);
   EXPECT_NEAR(c["parameters"][0]["relative_difference"].get<double>(), 0.05 / 0.70, 1e-12);
   EXPECT_EQ(c["held"], nlohmann::json::array({"rheology.I0"}));
   // z = (1.0 - 0.7) / 0.05 = 6: inconsistent, and by how much.
-  c = cell_discharge_consistency(cells_json(true), "cells/calibration.json", discharge_result(1.0, 0.04), o);
+  c = cell_discharge_consistency(cells_json(true), "cells/calibration.json", discharge_result(1.0, 0.04));
   EXPECT_EQ(c["status"], "inconsistent");
   EXPECT_NEAR(c["largest_abs_z"].get<double>(), 6.0, 1e-12);
   EXPECT_FALSE(c["parameters"][0]["consistent"].get<bool>());
   // A failed cell calibration is compared all the same, and says it failed.
-  c = cell_discharge_consistency(cells_json(false), "cells/calibration.json", discharge_result(0.75, 0.04), o);
+  c = cell_discharge_consistency(cells_json(false), "cells/calibration.json", discharge_result(0.75, 0.04));
   EXPECT_EQ(c["status"], "cell_calibration_failed");
   EXPECT_NE(c["reason"].get<std::string>().find("barely constrained"), std::string::npos);
   // The same from a discharge.json (what the verdict reads).
@@ -323,7 +318,7 @@ TEST(CalibrationConsistency, TheDifferenceInCombinedStandardErrorsDecides) {
   EXPECT_NEAR(c["parameters"][0]["z"].get<double>(), 1.0, 1e-12);
   EXPECT_EQ(c["held"], nlohmann::json::array({"rheology.I0"}));
   // No cell calibration: nothing compared, with the reason.
-  c = cell_discharge_consistency(nullptr, "cells/calibration.json", discharge_result(0.75, 0.04), o);
+  c = cell_discharge_consistency(nullptr, "cells/calibration.json", discharge_result(0.75, 0.04));
   EXPECT_EQ(c["status"], "not_compared");
   EXPECT_TRUE(c["largest_abs_z"].is_null());
 }
