@@ -81,15 +81,17 @@ struct FluiditySolver::Impl {
     PetscFunctionReturn(0);
   }
 
-  // Fills A and b for g_loc, xi and the open-face condition.
+  // Fills A and b for alpha g - xi^2 lap g = gl and the open-face condition g_b = gl - (alpha - 1) g_c
+  // (alpha = nullptr: 1 everywhere, the plain fluidity equation).
   PetscErrorCode assemble(const std::vector<double>& gl, const std::vector<double>& xi,
-                          FluidityBoundary bc) {
+                          FluidityBoundary bc, const std::vector<double>* alpha = nullptr) {
     PetscFunctionBeginUser;
     const double h2 = grid.h * grid.h;
     for (PetscInt c = 0; c < cells(); ++c) {
       const std::size_t cu = static_cast<std::size_t>(c);
       const double s = h2 / (xi[cu] * xi[cu]);
-      double diag = s, rhs = s * gl[cu];
+      const double a = alpha ? (*alpha)[cu] : 1.0;
+      double diag = s * a, rhs = s * gl[cu];
       PetscInt cols[5];
       PetscScalar vals[5];
       PetscInt m = 0;
@@ -109,7 +111,7 @@ struct FluiditySolver::Impl {
           diag += 1.0;
           add(f, -1.0);
         } else if (f == kOpen && bc == FluidityBoundary::local) {
-          diag += 2.0;  // ghost 2 g_b - g_c: (g_c - g_ghost) = 2 (g_c - g_b)
+          diag += 2.0 * a;  // ghost 2 g_b - g_c: (g_c - g_ghost) = 2 (g_c - g_b)
           rhs += 2.0 * gl[cu];
         }
       }
@@ -213,6 +215,93 @@ std::vector<double> FluiditySolver::solve(const RheologyModel& model, const std:
     xi[c] = law->cooperativity_length(mu[c]);
   }
   return solve(gl, xi, law->boundary());
+}
+
+std::vector<double> FluiditySolver::solve_at_shear_rate(const RheologyModel& model, const std::vector<double>& gammadot,
+                                                        const std::vector<double>& p, std::vector<double> g,
+                                                        double tolerance, int max_iterations) {
+  const FluidityLaw* law = model.fluidity_law();
+  if (!law)
+    throw std::invalid_argument("fluidity solve: rheology model '" + model.name() + "' is local");
+  const std::size_t n = static_cast<std::size_t>(impl_->cells());
+  if (gammadot.size() != n || p.size() != n || g.size() != n)
+    throw std::invalid_argument("fluidity solve: gammadot, p and the start g need nx * ny = " + std::to_string(n) +
+                                " values");
+  if (!(tolerance > 0) || max_iterations < 1)
+    throw std::invalid_argument("fluidity solve: the Newton tolerance must be > 0 and the iterations >= 1");
+  for (std::size_t c = 0; c < n; ++c)
+    if (!(gammadot[c] >= 0) || !std::isfinite(gammadot[c]) || !std::isfinite(p[c]) || !(g[c] >= 0) ||
+        !std::isfinite(g[c]))
+      throw std::invalid_argument("fluidity solve: cell " + std::to_string(c) +
+                                  " has gammadot < 0, g < 0 or a value that is not finite");
+  // The cell's stress ratio at fluidity gc: tau = eta(gammadot, p, gc) gammadot (the model's own
+  // clamps included), mu = tau / p; 0 where p <= 0 (unconfined, g_loc = 0).
+  auto stress_ratio = [&](std::size_t c, double gc) {
+    return p[c] > 0 ? model.viscosity(gammadot[c], p[c], std::max(gc, 0.0)) * gammadot[c] / p[c] : 0.0;
+  };
+  // A cell without fluidity (g = 0: the first solve from rest) starts from its local solution, the
+  // root of g = g_loc(mu(g), p) (monotone in g: from -g_loc(mu(0)) at 0 to >= 0 at g_loc(mu(0))),
+  // by bisection. From g = 0 itself Newton's first steps are poor: there mu = gammadot / g_e
+  // and xi(mu) change like 1 / g_e.
+  for (std::size_t c = 0; c < n; ++c) {
+    if (g[c] > 0) continue;
+    double lo = 0, hi = law->local_fluidity(stress_ratio(c, 0.0), p[c]);
+    for (int k = 0; k < 60 && hi > lo; ++k) {
+      const double mid = 0.5 * (lo + hi);
+      (mid - law->local_fluidity(stress_ratio(c, mid), p[c]) < 0 ? lo : hi) = mid;
+    }
+    g[c] = hi;
+  }
+  std::vector<double> gl(n), xi(n), alpha(n), g_next;
+  FluidityStats& st = impl_->stats;
+  st.newton_iterations = 0;
+  st.newton_converged = false;
+  for (int it = 1; it <= max_iterations; ++it) {
+    for (std::size_t c = 0; c < n; ++c) {
+      const double mu = stress_ratio(c, g[c]);
+      const double gloc = law->local_fluidity(mu, p[c]);
+      // s = d g_loc / d g through mu(g). The fluidity law's mu = gammadot / g_e, g_e = p / eta the
+      // fluidity the clamped viscosity stands for, gives dmu/dg = -mu / g_e: where eta is clamped
+      // (g_e != g) this is the slope of the unclamped law continued, not the clamp's zero, which
+      // would send a Newton step from g = 0 across the root into the zone where g_loc = 0 and back
+      // (a cycle). s <= 0 (g_loc rises with mu), so alpha = 1 - s >= 1 keeps the matrix symmetric
+      // positive definite. d g_loc / d mu by central differences of the model's own g_loc.
+      const double eta = p[c] > 0 ? model.viscosity(gammadot[c], p[c], std::max(g[c], 0.0)) : 0.0;
+      const double g_e = eta > 0 ? p[c] / eta : 0.0;
+      const double dmu_dg = g_e > 0 ? -mu / g_e : 0.0;
+      const double dm = 1e-7 * std::max(mu, 1e-3);
+      const double mu_lo = std::max(0.0, mu - dm), mu_hi = mu + dm;
+      const double dgloc_dmu =
+          (law->local_fluidity(mu_hi, p[c]) - law->local_fluidity(mu_lo, p[c])) / (mu_hi - mu_lo);
+      const double slope = std::min(0.0, dgloc_dmu * dmu_dg);
+      // The row is (h^2 / xi^2)(g - g_loc) + (-h^2 lap g): xi(mu(g)) is differentiated too,
+      // r = d ln(h^2 / xi^2) / d g (g^n - g_loc^n), kept where it adds to the diagonal (r >= 0: the
+      // creeping zone, and the flowing zone where diffusion holds g below g_loc) and dropped where it
+      // would take from it, so the matrix stays positive definite.
+      const double x = law->cooperativity_length(mu);
+      const double dxi_dmu = (law->cooperativity_length(mu_hi) - law->cooperativity_length(mu_lo)) / (mu_hi - mu_lo);
+      const double r = std::max(-0.5 * (1.0 - slope), -2.0 * dxi_dmu / x * dmu_dg * (g[c] - gloc));
+      alpha[c] = 1.0 - slope + r;
+      gl[c] = gloc - slope * g[c] + r * g[c];  // the linearised row's g-independent part, over h^2 / xi^2
+      xi[c] = x;
+    }
+    check(impl_->assemble(gl, xi, law->boundary(), &alpha), "assemble");
+    check(impl_->solve_system(g_next), "KSPSolve");
+    double change = 0, gmax = 0;
+    for (std::size_t c = 0; c < n; ++c) {
+      g_next[c] = std::max(g_next[c], 0.0);
+      change = std::max(change, std::abs(g_next[c] - g[c]));
+      gmax = std::max(gmax, g_next[c]);
+    }
+    g.swap(g_next);
+    st.newton_iterations = it;
+    st.newton_change = gmax > 0 ? change / gmax : change;
+    if (st.newton_change <= tolerance) {
+      st.newton_converged = true;
+      break;
+    }
+  }
+  return g;
 }
 
 const FluidityGrid& FluiditySolver::grid() const { return impl_->grid; }

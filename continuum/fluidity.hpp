@@ -33,6 +33,11 @@ struct FluidityStats {
   int iterations = 0;         // KSP iterations of the last solve (1 for a direct solve)
   double residual = 0;        // ||A g - b||_2 / ||b||_2 of the last solve (0 when b = 0)
   int solves = 0;             // solves since construction
+  // solve_at_shear_rate's last call: Newton iterations, the last max |dg| / max g, and whether it
+  // fell below the tolerance.
+  int newton_iterations = 0;
+  double newton_change = 0;
+  bool newton_converged = false;
 };
 
 class FluiditySolver {
@@ -55,6 +60,18 @@ class FluiditySolver {
   // stress ratio mu and pressure p (std::invalid_argument if the model is not nonlocal).
   std::vector<double> solve(const RheologyModel& model, const std::vector<double>& mu,
                             const std::vector<double>& p);
+
+  // g at given cell shear rates gammadot and pressures p, with the stress ratio following g: each
+  // cell's mu(g) = eta(gammadot, p, g) gammadot / p (the model's viscosity, p / g within its clamps),
+  // and g solves g - xi(mu(g))^2 lap g = g_loc(mu(g), p). At fixed gammadot the local part is
+  // monotone in g (the local law solved for the fluidity), so Newton's method in g_loc converges
+  // where the fixed-mu update g <- g_loc(mu) of solve(model, mu, p) overshoots (its slope
+  // -mu_s / (mu - mu_s) is beyond -1 near mu_s; docs/continuum-numerics.md section 12). xi is taken
+  // at the last iterate's mu (lagged). From the start g (>= 0) until max |dg| <= tolerance max g or
+  // max_iterations; stats() says which. Throws std::invalid_argument for wrong sizes or values.
+  std::vector<double> solve_at_shear_rate(const RheologyModel& model, const std::vector<double>& gammadot,
+                                          const std::vector<double>& p, std::vector<double> g, double tolerance,
+                                          int max_iterations);
 
   const FluidityGrid& grid() const;
   const FluidityStats& stats() const;

@@ -311,34 +311,57 @@ PetscErrorCode mass_fluxes(SteadyCtx& c, double& out, double& in) {
   PetscFunctionReturn(0);
 }
 
-// The nonlocal model's fluidity from the current state: the stress ratio mu = tau / p of the
-// cells, tau from the stresses the momentum rows carry (mac::cell_shear_stress), with the eta of
-// the last coefficients; then the fluidity solve (continuum/fluidity.hpp) on every rank, and g
-// into Gl under-relaxed by `relax`; `change` is max |g_target - g| / max g_target.
-PetscErrorCode update_fluidity(SteadyCtx& c, FluiditySolver& solver, double relax, double& change) {
+// How the nonlocal model's fluidity follows the state (docs/continuum-numerics.md section 12).
+enum class FluidityUpdate {
+  shear_rate,    // solved at the cells' shear rates, mu following g (FluiditySolver::solve_at_shear_rate)
+  stress_ratio,  // solved at the cells' stress ratios mu = tau / p, the earlier rule, under-relaxed
+};
+
+// The nonlocal model's fluidity from the current state, on every rank (continuum/fluidity.hpp):
+// tau of each cell from the stresses the momentum rows carry (mac::cell_shear_stress), with the eta
+// of the last coefficients. `stress_ratio` solves at mu = tau / p; `shear_rate` at the shear rate
+// tau / eta_c (which the top cell's tau makes right where the vertex-averaged rate is halved by the
+// free surface's S = 0), from the current g by Newton's method. g goes into Gl under-relaxed by
+// `relax`; `change` is max |g_target - g| / max g_target.
+PetscErrorCode update_fluidity(SteadyCtx& c, FluiditySolver& solver, FluidityUpdate rule, double newton_rtol,
+                               PetscInt newton_max_it, double relax, double& change) {
   PetscFunctionBeginUser;
   const PetscInt nx = c.cfg.nx;
   const std::size_t nc = static_cast<std::size_t>(nx * c.cfg.ny);
-  std::vector<double> loc(2 * nc, 0.0), glob(2 * nc);
-  Arr a, p, e;
+  std::vector<double> loc(3 * nc, 0.0), glob(3 * nc);
+  Arr a, p, e, g0;
   PetscCall(DMStagVecGetArrayRead(c.dmV, c.Ul, &a));
   PetscCall(DMStagVecGetArrayRead(c.dmP, c.Pl, &p));
   PetscCall(DMStagVecGetArrayRead(c.dmC, c.Cl, &e));
+  PetscCall(DMStagVecGetArrayRead(c.dmP, c.Gl, &g0));
   for (PetscInt j = c.ys; j < c.ys + c.ym; ++j)
     for (PetscInt i = c.xs; i < c.xs + c.xm; ++i) {
       const std::size_t q = static_cast<std::size_t>(j * nx + i);
       const double pc = p[j][i][c.sP];
-      loc[q] = pc > 0 ? cell_shear_stress(c, a, p, e, i, j) / pc : 0.0;
+      const double tau = cell_shear_stress(c, a, p, e, i, j);
+      if (rule == FluidityUpdate::stress_ratio)
+        loc[q] = pc > 0 ? tau / pc : 0.0;
+      else
+        loc[q] = tau / e[j][i][c.sEc];
       loc[nc + q] = std::max(pc, 0.0);
+      loc[2 * nc + q] = g0[j][i][c.sP];
     }
+  PetscCall(DMStagVecRestoreArrayRead(c.dmP, c.Gl, &g0));
   PetscCall(DMStagVecRestoreArrayRead(c.dmC, c.Cl, &e));
   PetscCall(DMStagVecRestoreArrayRead(c.dmP, c.Pl, &p));
   PetscCall(DMStagVecRestoreArrayRead(c.dmV, c.Ul, &a));
   PetscCallMPI(MPI_Allreduce(loc.data(), glob.data(), static_cast<int>(glob.size()), MPI_DOUBLE, MPI_SUM, c.comm));
-  std::vector<double> mu(glob.begin(), glob.begin() + static_cast<std::ptrdiff_t>(nc));
-  std::vector<double> pr(glob.begin() + static_cast<std::ptrdiff_t>(nc), glob.end());
+  const auto block = [&](std::size_t b) {
+    return std::vector<double>(glob.begin() + static_cast<std::ptrdiff_t>(b * nc),
+                               glob.begin() + static_cast<std::ptrdiff_t>((b + 1) * nc));
+  };
   std::vector<double> g;
-  PetscCallCXX(g = solver.solve(*c.cfg.model, mu, pr));
+  if (rule == FluidityUpdate::stress_ratio) {
+    PetscCallCXX(g = solver.solve(*c.cfg.model, block(0), block(1)));
+  } else {
+    PetscCallCXX(g = solver.solve_at_shear_rate(*c.cfg.model, block(0), block(1), block(2), newton_rtol,
+                                                static_cast<int>(newton_max_it)));
+  }
   Arr gl;
   double dmax = 0;
   const double gmax = std::max(1e-300, *std::max_element(g.begin(), g.end()));
@@ -481,6 +504,9 @@ struct Settings {
   double relax_g = 0.1;     // and of the nonlocal model's fluidity (docs/continuum-numerics.md section 12),
   double relax_g_min = 0.02;   // halved down to this when the fluidity stops converging
   double relax_g_grow = 1.0;   // and multiplied by this (up to relax_g) after 10 iterations of steady decrease (1: never)
+  FluidityUpdate fluidity_update = FluidityUpdate::shear_rate;
+  double fluidity_newton_rtol = 1e-6;  // the shear-rate update's Newton iterations: to max |dg| / max g ...
+  PetscInt fluidity_newton_max_it = 20;  // ... or this many
   PetscBool newton = PETSC_FALSE;  // the viscous Newton tangent (section 13) once du/u < newton_switch
   double newton_switch = 1e-2;
   bool profile = false;
@@ -566,8 +592,24 @@ PetscErrorCode read_settings(SteadyCtx& c, Settings& s) {
   if (set) c.phi_floor = pb;
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_relax_phi", &r, &set));
   if (set) s.relax_phi = r;
+  char update[16] = "shear_rate";
+  PetscCall(PetscOptionsGetString(nullptr, nullptr, "-steady_fluidity_update", update, sizeof(update), &set));
+  const std::string update_rule = update;
+  PetscCheck(update_rule == "shear_rate" || update_rule == "stress_ratio", c.comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-steady_fluidity_update must be shear_rate or stress_ratio");
+  s.fluidity_update = update_rule == "shear_rate" ? FluidityUpdate::shear_rate : FluidityUpdate::stress_ratio;
+  PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_fluidity_newton_rtol", &r, &set));
+  if (set) s.fluidity_newton_rtol = r;
+  PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-steady_fluidity_newton_max_it", &n, &set));
+  if (set) s.fluidity_newton_max_it = n;
+  PetscCheck(s.fluidity_newton_rtol > 0 && s.fluidity_newton_max_it >= 1, c.comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-steady_fluidity_newton_rtol must be > 0 and -steady_fluidity_newton_max_it >= 1");
+  // The shear-rate update is taken whole (relaxation 1, never halved) unless the options say
+  // otherwise: its Newton solve does not overshoot as the stress-ratio update does.
+  if (s.fluidity_update == FluidityUpdate::shear_rate) s.relax_g = s.relax_g_min = 1.0;
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_relax_fluidity", &r, &set));
   if (set) s.relax_g = r;
+  if (set && s.fluidity_update == FluidityUpdate::shear_rate) s.relax_g_min = std::min(s.relax_g_min, r);
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_relax_fluidity_min", &r, &set));
   if (set) s.relax_g_min = r;
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_relax_fluidity_grow", &r, &set));
@@ -581,7 +623,7 @@ PetscErrorCode read_settings(SteadyCtx& c, Settings& s) {
   // map it mixes is not a function of X, and mixing stalls (measured: the nonlocal demo stays at
   // the first iterate; plain Picard converges). The compressible model's phi follows X without
   // relaxation by default, and there mixing helps (the smoke silo converges only with it).
-  if (c.cfg.model && c.cfg.model->nonlocal()) s.anderson = 0;
+  if (c.cfg.model && c.cfg.model->nonlocal() && s.fluidity_update == FluidityUpdate::stress_ratio) s.anderson = 0;
   PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-steady_anderson_depth", &n, &set));
   if (set) s.anderson = std::max<PetscInt>(0, n);
   PetscBool prof = PETSC_FALSE;
@@ -624,6 +666,10 @@ PetscErrorCode describe(SteadyCtx& c, SolverOutput& o, const Settings& s) {
                                    {"steady_mass_flux", c.donor_mass_flux ? "upwind" : "central"},
                                    {"steady_phi_floor", c.phi_floor ? "true" : "false"},
                                    {"steady_relax_phi", num(s.relax_phi)},
+                                   {"steady_fluidity_update",
+                                    s.fluidity_update == FluidityUpdate::shear_rate ? "shear_rate" : "stress_ratio"},
+                                   {"steady_fluidity_newton_rtol", num(s.fluidity_newton_rtol)},
+                                   {"steady_fluidity_newton_max_it", num(static_cast<double>(s.fluidity_newton_max_it))},
                                    {"steady_relax_fluidity", num(s.relax_g)},
                                    {"steady_relax_fluidity_min", num(s.relax_g_min)},
                                    {"steady_relax_fluidity_grow", num(s.relax_g_grow)},
@@ -717,7 +763,9 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
         return dt;
       };
       if (fluidity && k > 1) {
-        check(update_fluidity(c, *fluidity, relax_g.value(), field_change), "update_fluidity");
+        check(update_fluidity(c, *fluidity, s.fluidity_update, s.fluidity_newton_rtol, s.fluidity_newton_max_it,
+                              relax_g.value(), field_change),
+              "update_fluidity");
         const std::string adapted = relax_g.observe(k, field_change);
         if (!adapted.empty() && rank == 0 && cfg.progress_every > 0)
           progress << "continuum steady iteration " << k << ": " << adapted << "\n";

@@ -214,3 +214,67 @@ TEST(Fluidity, IterativeSolverThroughTheFluidOptionsPrefix) {
   }
   EXPECT_LT(e, 1e-9 * m);
 }
+
+TEST(Fluidity, AtUniformShearRateTheLocalLawIsSolvedForTheFluidity) {
+  // Uniform gammadot and p with Neumann faces: lap g = 0, so g = g_loc(gammadot / g, p), which with
+  // the linear local law mu = mu_s + b I, I = gammadot / sqrt(p) (d = rho = 1) is
+  // g = gammadot / (mu_s + b gammadot / sqrt(p)): the local model's fluidity at that shear rate.
+  const auto m = nonlocal_model();
+  sc::FluidityGrid grid{20, 25, 2.0, -20.0, 0.0, false, 7.0, true};
+  sc::FluiditySolver solver(grid);
+  const std::size_t n = 20 * 25;
+  const double gd = 0.3, p = 3.0, mu_s = 0.32, b = 0.7;  // the nonlocal defaults (mu_s, b)
+  const std::vector<double> g =
+      solver.solve_at_shear_rate(*m, std::vector<double>(n, gd), std::vector<double>(n, p),
+                                 std::vector<double>(n, 0.0), 1e-12, 30);
+  const double exact = gd / (mu_s + b * gd / std::sqrt(p));
+  double e = 0;
+  for (double v : g) e = std::max(e, std::abs(v - exact));
+  EXPECT_LT(e, 1e-10 * exact);
+  EXPECT_TRUE(solver.stats().newton_converged);
+  // From g = 0 each cell starts at its local solution (bisection), which is the solution here:
+  // one Newton step confirms it.
+  EXPECT_EQ(solver.stats().newton_iterations, 1);
+}
+
+TEST(Fluidity, TheShearRateSolveIsAFixedPointOfTheStressRatioSolve) {
+  // A shear rate falling from the orifice up a silo grid, with a creeping region (mu < mu_s) above:
+  // the g returned at these shear rates, turned into the stress ratio mu = eta(g) gammadot / p, must
+  // be reproduced by the fixed-mu solve (g - xi(mu)^2 lap g = g_loc(mu, p)) to the Newton tolerance.
+  for (const char* bc : {"neumann", "local"}) {
+    const auto m = nonlocal_model(bc);
+    const int nx = 40, ny = 50;
+    sc::FluidityGrid grid{nx, ny, 1.0, -20.0, 0.0, false, 7.0, true};
+    sc::FluiditySolver solver(grid);
+    const std::size_t n = static_cast<std::size_t>(nx * ny);
+    std::vector<double> gd(n), p(n);
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        const double x = -20.0 + (i + 0.5), y = j + 0.5;
+        const std::size_t c = static_cast<std::size_t>(j * nx + i);
+        gd[c] = 0.8 * std::exp(-(x * x) / 50.0 - y / 12.0);
+        p[c] = 0.5 + 0.84 * (ny - y);
+      }
+    const std::vector<double> g = solver.solve_at_shear_rate(*m, gd, p, std::vector<double>(n, 0.0), 1e-11, 400);
+    ASSERT_TRUE(solver.stats().newton_converged) << bc << ": change " << solver.stats().newton_change;
+    std::vector<double> mu(n);
+    int creeping = 0;
+    for (std::size_t c = 0; c < n; ++c) {
+      mu[c] = m->viscosity(gd[c], p[c], g[c]) * gd[c] / p[c];
+      if (mu[c] < 0.32) ++creeping;
+    }
+    EXPECT_GT(creeping, static_cast<int>(n / 4)) << bc;  // the test has a quasi-static region
+    EXPECT_LT(creeping, static_cast<int>(3 * n / 4)) << bc;  // and a flowing one
+    const std::vector<double> again = solver.solve(*m, mu, p);
+    double e = 0, gmax = 0;
+    for (std::size_t c = 0; c < n; ++c) {
+      e = std::max(e, std::abs(again[c] - g[c]));
+      gmax = std::max(gmax, g[c]);
+    }
+    // Newton stopped at max |dg| <= 1e-11 max g; near-quadratic convergence leaves far less, and
+    // the fixed-mu solve's own error is at round-off (1e-13).
+    EXPECT_LT(e, 1e-9 * gmax) << bc;
+    EXPECT_THROW((void)solver.solve_at_shear_rate(*m, gd, p, std::vector<double>(n - 1, 0.0), 1e-8, 5),
+                 std::invalid_argument);
+  }
+}
