@@ -235,15 +235,21 @@ std::vector<std::vector<PointSolution>> Calibration::solve_sets(const std::vecto
     out[s].resize(points_.size());
     for (std::size_t i = 0; i < points_.size(); ++i) {
       const std::string key = solve_cache_key(cases[i], grid_error);
-      keys[s].push_back(key);
       DischargeCalibrationResult::SolveRecord rec{key, points_[i].name, sets[s], cases[i].continuum.cell_size};
       // A solve with its 2h companion serves a plain one too: the case-grid solution is the same.
-      auto it = cache_.find(key);
-      if ((it == cache_.end() || !it->second.converged) && !grid_error) {
-        Case with_2h = cases[i];
-        with_2h.continuum.grid_error = true;
-        it = cache_.find(solve_cache_key(with_2h, true));
+      // Each is looked up by its key and then by the key of older caches.
+      Case with_2h = cases[i];
+      with_2h.continuum.grid_error = true;
+      const std::vector<std::string> candidates =
+          grid_error ? std::vector<std::string>{key, legacy_solve_cache_key(cases[i], true)}
+                     : std::vector<std::string>{key, legacy_solve_cache_key(cases[i], false),
+                                                solve_cache_key(with_2h, true), legacy_solve_cache_key(with_2h, true)};
+      auto it = cache_.end();
+      for (const auto& k : candidates) {
+        it = cache_.find(k);
+        if (it != cache_.end() && it->second.converged) break;
       }
+      keys[s].push_back(it != cache_.end() && it->second.converged ? it->first : key);
       if (it != cache_.end() && it->second.converged) {
         out[s][i] = it->second;
         rec.cached = true;
@@ -913,11 +919,22 @@ Case calibration_case(const DischargePoint& point, const std::string& model, con
   return parse_case(case_to_toml(point.c), point.name, overrides);
 }
 
-std::string solve_cache_key(const Case& c, bool grid_error) {
+namespace {
+
+std::string hex_key(const std::string& text) {
   char buf[20];
-  std::snprintf(buf, sizeof buf, "%016llx",
-                static_cast<unsigned long long>(fnv1a(case_to_toml(c) + (grid_error ? "\ngrid_error" : ""))));
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fnv1a(text)));
   return buf;
+}
+
+}  // namespace
+
+std::string solve_cache_key(const Case& c, bool grid_error) {
+  return hex_key("settings\n" + case_settings_text(c) + (grid_error ? "grid_error\n" : ""));
+}
+
+std::string legacy_solve_cache_key(const Case& c, bool grid_error) {
+  return hex_key(case_to_toml(c) + (grid_error ? "\ngrid_error" : ""));
 }
 
 DischargeCalibrationResult calibrate_discharge(const std::vector<DischargePoint>& points,

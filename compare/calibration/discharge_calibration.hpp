@@ -175,9 +175,13 @@ DischargeCalibrationResult calibrate_discharge(const std::vector<DischargePoint>
 Case calibration_case(const DischargePoint& point, const std::string& model, const std::vector<FreeParameter>& free,
                       const std::vector<double>& p, double cell_size, const std::map<std::string, double>& fixed = {});
 
-// The stable cache key of a solve: 16 hex digits of the FNV-1a hash of the case as run (TOML
-// text) and whether the 2h solve is made.
+// The stable cache key of a solve: 16 hex digits of the FNV-1a hash of what sets the case apart
+// from the defaults (case_settings_text: a key added to the schema later, at a default that keeps
+// the old behaviour, leaves it unchanged) and whether the 2h solve is made.
 std::string solve_cache_key(const Case& c, bool grid_error);
+// The key of caches written before 2026-12-15 evening: the hash of the whole case text, which every
+// key added since changes. Looked up when solve_cache_key misses, so that those caches still serve.
+std::string legacy_solve_cache_key(const Case& c, bool grid_error);
 
 // DIR/calibration/<model>/discharge.json (everything above, with provenance) and the [rheology]
 // block that reproduces the result (rheology.toml).

@@ -564,6 +564,20 @@ std::string case_to_toml(const Case& c) {
   return s.str() + "\n";
 }
 
+std::string case_settings_text(const Case& c) {
+  static const Case defaults = parse_case("", "defaults");
+  std::string out;
+  for (const auto& k : schema()) {
+    const Value v = k.get(c);
+    if (v == k.get(defaults)) continue;
+    // Reals as the shortest decimal that reads back to the same double (value_text rounds to 6 digits).
+    const std::string text = std::holds_alternative<double>(v) ? shortest_decimal(std::get<double>(v)) : value_text(v);
+    out += k.info.section + "." + k.info.key + " = " + text + "\n";
+  }
+  for (const auto& [opt, val] : c.petsc_options) out += "continuum.petsc." + opt + " = \"" + val + "\"\n";
+  return out;
+}
+
 bool same_case_text(const std::string& toml_text, const Case& c) {
   try {
     return case_to_toml(parse_case(toml_text, c.source_path)) == case_to_toml(c);

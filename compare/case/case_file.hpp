@@ -45,6 +45,12 @@ Case parse_case(const std::string& toml_text, const std::string& origin,
 std::string case_to_toml(const Case& c);
 nlohmann::json case_to_json(const Case& c);
 
+// What sets the case apart from the defaults: one line "section.key = value" for every schema key
+// whose value differs from its default (schema order), then the [continuum.petsc] options; the
+// name and description are left out. A key added later with a default that keeps the old
+// behaviour leaves the text unchanged, which is what a cache key needs (solve_cache_key).
+std::string case_settings_text(const Case& c);
+
 // Whether `toml_text` (a case.toml siloflow wrote) describes the same case as `c`: compared after
 // reading it back and writing it again, so that text written with another number formatting or
 // before a key was added (its default then) still matches. Unreadable text does not match.

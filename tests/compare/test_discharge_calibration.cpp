@@ -214,6 +214,40 @@ TEST(DischargeCalibration, ARerunSolvesNothingAndAnInterruptedOneResumes) {
   EXPECT_DOUBLE_EQ(r2.value[0], r1.value[0]);
   EXPECT_DOUBLE_EQ(r2.value[1], r1.value[1]);
 
+  // A cache written with the older key (the hash of the whole case text) serves as well: every file
+  // renamed to that key, rebuilt from the case each file names, and the rerun still solves nothing.
+  const auto pts = points({6, 9, 14});
+  const fs::path legacy = fresh_dir("legacy");
+  fs::create_directories(legacy);
+  std::size_t renamed = 0;
+  for (const auto& e : fs::directory_iterator(cache)) {
+    std::ifstream in(e.path());
+    nlohmann::json j = nlohmann::json::parse(in);
+    const DischargePoint* pt = nullptr;
+    for (const auto& q : pts)
+      if (q.name == j["point"].get<std::string>()) pt = &q;
+    ASSERT_NE(pt, nullptr);
+    std::vector<double> p;
+    for (const auto& f : o.free) p.push_back(j["parameters"][f.key].get<double>());
+    Case c = calibration_case(*pt, o.model, o.free, p, j["cell_size"].get<double>());
+    const bool ge = j["grid_error_solved"].get<bool>();
+    c.continuum.grid_error = ge;
+    ASSERT_EQ(solve_cache_key(c, ge), j["key"].get<std::string>()) << "the test rebuilds the case of " << e.path();
+    j["key"] = legacy_solve_cache_key(c, ge);
+    ASSERT_NE(j["key"], solve_cache_key(c, ge));
+    std::ofstream out(legacy / (j["key"].get<std::string>() + ".json"));
+    out << j.dump(1);
+    ASSERT_TRUE(out.good());
+    ++renamed;
+  }
+  EXPECT_EQ(renamed, r1.solves_made);
+  o.cache_dir = legacy;
+  Counter old_keys;
+  const auto r_legacy = calibrate_discharge(points({6, 9, 14}), o, analytic(old_keys));
+  EXPECT_EQ(old_keys.calls, 0) << "a cache with the older keys serves the same inputs";
+  EXPECT_DOUBLE_EQ(r_legacy.value[0], r1.value[0]);
+  fs::remove_all(legacy);
+
   // Interrupted after half of the solves: the rerun makes only the other half.
   const fs::path cache2 = fresh_dir("resume");
   o.cache_dir = cache2;
@@ -271,6 +305,19 @@ TEST(DischargeCalibration, CacheKeysAreStableAndSeeTheCase) {
   EXPECT_NE(solve_cache_key(a, false), solve_cache_key(b, false));
   EXPECT_NE(solve_cache_key(a, false), solve_cache_key(a, true));
   EXPECT_EQ(solve_cache_key(a, false).size(), 16u);
+  // Only what differs from the defaults counts: a default written out, another name or description,
+  // leave the key as it is (so a key added to the schema at its default does too) ...
+  const Case a_explicit = parse_case("[case]\nname = \"other\"\n[silo]\norifice = 6.0\n[coarse_graining]\n"
+                                     "kernel = \"heaviside\"\n",
+                                     "b");
+  EXPECT_EQ(solve_cache_key(a_explicit, false), solve_cache_key(a, false));
+  EXPECT_NE(legacy_solve_cache_key(a_explicit, false), legacy_solve_cache_key(a, false));
+  // ... while a real that differs in its last digit does not, nor a PETSc option.
+  const Case c = parse_case("[silo]\norifice = 6.0\n[rheology]\nmu_2 = 0.6100000000000001\n", "a");
+  EXPECT_NE(solve_cache_key(c, false), solve_cache_key(b, false));
+  Case d = a;
+  d.petsc_options["steady_anderson_depth"] = "5";
+  EXPECT_NE(solve_cache_key(d, false), solve_cache_key(a, false));
 }
 
 namespace {
