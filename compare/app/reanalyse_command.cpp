@@ -9,7 +9,9 @@
 // "analysis"; the DEM's jackknife errors cannot be redone (the replicas are not kept), so y_t0's
 // and sigma_yy(y_t0)'s errors become first-order ones from the fields' stderr
 // (analysis_errors_from_fields). The fields files get the new summary in their attributes and
-// their new transition table. Every file is rewritten atomically.
+// their new transition table, and gammadot_over_mu where they were written before it existed
+// (add_gammadot_over_mu, from the file's own shear_rate and mu_effective). Every file is rewritten
+// atomically.
 #include "compare/app/commands.hpp"
 
 #include <cmath>
@@ -17,6 +19,7 @@
 #include <sstream>
 
 #include "compare/case/case_file.hpp"
+#include "compare/fields/derived_fields.hpp"
 #include "compare/fields/field_io.hpp"
 #include "compare/fields/silo_analysis.hpp"
 #include "compare/io/atomic_file.hpp"
@@ -76,6 +79,7 @@ void write_back(FieldsFile& f, const nlohmann::json& summary, const silo::NamedT
       found = true;
     }
   if (!found) f.tables.push_back(transition);
+  if (!f.fields.has("gammadot_over_mu")) silo::add_gammadot_over_mu(f.fields);
   silo::write_fields_h5(f.path, f.fields, f.attrs, f.tables);
 }
 

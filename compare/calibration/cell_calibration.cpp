@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "compare/case/case_file.hpp"
+#include "compare/fields/derived_fields.hpp"
 #include "compare/io/atomic_file.hpp"
 #include "compare/io/null_warnings.hpp"
 #include "compare/io/number_text.hpp"
@@ -287,7 +288,7 @@ std::string cell_calibration_csv(const CellCalibration& r) {
         if (!c.flowing[k]) continue;
         out << s << ',';
         for (double x : {c.grid.x_centre(i), c.grid.y_centre(j), c.I[k], c.mu[k], c.mu_se[k], c.gammadot[k],
-                         c.gammadot_se[k], c.phi[k], c.phi_se[k], c.P[k], c.P_se[k], c.gammadot[k] / c.mu[k]}) {
+                         c.gammadot_se[k], c.phi[k], c.phi_se[k], c.P[k], c.P_se[k], granular_fluidity(c.gammadot[k], c.mu[k])}) {
           v(x);
           out << ',';
         }

@@ -127,6 +127,11 @@ double effective_friction(double sigma_xx, double sigma_xy, double sigma_yy) {
   return deviatoric_stress_norm(sigma_xx, sigma_xy, sigma_yy) / p;
 }
 
+double granular_fluidity(double shear_rate, double mu) {
+  if (!(mu > 0) || !std::isfinite(mu)) return kNaN;
+  return shear_rate / mu;
+}
+
 std::vector<double> shear_rate(const StrainRate& d) {
   std::vector<double> out(d.xx.size());
   for (std::size_t k = 0; k < out.size(); ++k) out[k] = shear_rate(d.xx[k], d.xy[k], d.yy[k]);
@@ -175,6 +180,19 @@ void add_derived_fields(FieldSet& fs) {
         Field{"1", "mu = sqrt(((sigma_xx - sigma_yy)/2)^2 + sigma_xy^2) / P, NaN where P <= 0",
               std::move(mu), {}};
   }
+  add_gammadot_over_mu(fs);
+}
+
+void add_gammadot_over_mu(FieldSet& fs) {
+  if (!fs.has("shear_rate") || !fs.has("mu_effective")) return;
+  const auto& gd = fs.at("shear_rate").value;
+  const auto& mu = fs.at("mu_effective").value;
+  check_size(fs.grid, gd);
+  check_size(fs.grid, mu);
+  std::vector<double> g(gd.size());
+  for (std::size_t k = 0; k < g.size(); ++k) g[k] = granular_fluidity(gd[k], mu[k]);
+  fs.fields["gammadot_over_mu"] =
+      Field{"sqrt(g/d)", "granular fluidity g = gammadot / mu_effective, NaN where mu_effective <= 0", std::move(g), {}};
 }
 
 FieldSet resample_to_grid(const FieldSet& source, const FieldGrid& target) {

@@ -14,6 +14,8 @@
 //                  It pairs with gammadot = |2 G| in the same sqrt(A:A / 2) norm, as the tensorial
 //                  mu(I) law s = mu(I) P (2 G) / gammadot assumes, and reduces to |sigma_xy| / P in
 //                  simple shear with equal normal stresses.
+//   fluidity       g = gammadot / mu (the granular fluidity of Kamrin & Koval 2012, physics.md
+//                  section 11.3), NaN where mu is not > 0
 //
 // Derivatives: central differences between the two neighbouring cell centres; one-sided (first order)
 // where the grid ends or a neighbour is NaN; NaN where the cell itself is NaN or both neighbours are
@@ -53,6 +55,7 @@ double mean_pressure(double sigma_xx, double sigma_yy);
 double deviatoric_stress_norm(double sigma_xx, double sigma_xy, double sigma_yy);
 double inertial_number(double shear_rate, double pressure);  // d = rho = 1; NaN if P <= 0
 double effective_friction(double sigma_xx, double sigma_xy, double sigma_yy);  // NaN if P <= 0
+double granular_fluidity(double shear_rate, double mu);  // gammadot / mu; NaN unless mu > 0
 
 std::vector<double> shear_rate(const StrainRate& d);
 
@@ -61,9 +64,15 @@ std::vector<double> shear_rate(const StrainRate& d);
 //   pressure                      from sigma_xx, sigma_yy           [rho g d]
 //   mu_effective                  from sigma_xx, sigma_xy, sigma_yy [1]
 //   inertial_number               from vx, vy, sigma_xx, sigma_yy   [1]
+//   gammadot_over_mu              from shear_rate and mu_effective  [sqrt(g/d)] (add_gammadot_over_mu)
 // Derived fields carry no standard errors (errors of nonlinear combinations of correlated fields
 // need the per-run fields: derive per run, then average).
 void add_derived_fields(FieldSet& fs);
+
+// Adds (or replaces) gammadot_over_mu = granular_fluidity(shear_rate, mu_effective) per cell when
+// both fields are in the set (the DEM's fluidity, and a local model's, beside the nonlocal model's
+// solved `fluidity`); `siloflow reanalyse` adds it to fields files written before it existed.
+void add_gammadot_over_mu(FieldSet& fs);
 
 // Conservative remap onto `target`: each target cell gets the area-weighted average of the source
 // cells it overlaps, counting only finite source values, i.e.

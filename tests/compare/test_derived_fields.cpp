@@ -125,12 +125,23 @@ TEST(DerivedFields, StressDerivedFields) {
     if (k == 3) {
       EXPECT_TRUE(std::isnan(s.at("inertial_number").value[k]));
       EXPECT_TRUE(std::isnan(s.at("mu_effective").value[k]));
+      EXPECT_TRUE(std::isnan(s.at("gammadot_over_mu").value[k]));
       continue;
     }
     EXPECT_DOUBLE_EQ(s.at("pressure").value[k], 4.0);
     EXPECT_NEAR(s.at("inertial_number").value[k], a / 2, 1e-12);
     EXPECT_DOUBLE_EQ(s.at("mu_effective").value[k], 0.25);
+    // The fluidity g = gammadot / mu = 0.5 / 0.25.
+    EXPECT_NEAR(s.at("gammadot_over_mu").value[k], 2.0, 1e-12);
   }
+  EXPECT_EQ(s.at("gammadot_over_mu").unit, "sqrt(g/d)");
+  EXPECT_DOUBLE_EQ(granular_fluidity(0.3, 0.6), 0.5);
+  EXPECT_TRUE(std::isnan(granular_fluidity(0.3, 0.0)));
+  EXPECT_TRUE(std::isnan(granular_fluidity(0.3, kNaN)));
+  // Only velocities: no mu, so no fluidity.
+  FieldSet v = velocity_set(kGrid, [&](double, double y) { return a * y; }, [](double, double) { return 0.0; });
+  add_derived_fields(v);
+  EXPECT_FALSE(v.has("gammadot_over_mu"));
 }
 
 double integral(const FieldSet& s, const std::string& name) {
