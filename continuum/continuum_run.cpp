@@ -31,10 +31,6 @@ constexpr double kDefaultBulkDensity = 0.84;  // the DEM's bulk packing fraction
 constexpr double kSteadyWindow = 1.0;         // [sqrt(d/g)], window of the steadiness measure
 constexpr double kDivTolerance = 1e-6;        // max |div u| h / max |u| at convergence
 
-double bulk_density(const Case& c) {
-  return c.continuum.bulk_density > 0 ? c.continuum.bulk_density : kDefaultBulkDensity;
-}
-
 // n = a / h when that is an integer to 1e-9, else -1.
 long cells_along(double a, double h) {
   const double n = a / h;
@@ -64,6 +60,10 @@ std::vector<NullReason> null_reasons(const Case& c, const FieldSet& fs, const Si
 }
 
 }  // namespace
+
+double bulk_density(const Case& c) {
+  return c.continuum.bulk_density > 0 ? c.continuum.bulk_density : kDefaultBulkDensity;
+}
 
 PetscSession::PetscSession(int* argc, char*** argv) {
   PetscBool initialised = PETSC_FALSE;

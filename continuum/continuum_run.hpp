@@ -34,6 +34,10 @@ class PetscSession {
 // width, regularisation limits). Throws silo::CaseError("file", "continuum.key", reason).
 void validate(const Case& c);
 
+// The incompressible models' bulk density rho_b / rho: continuum.bulk_density, or the DEM's
+// phi0 = 0.84 where that is 0.
+double bulk_density(const Case& c);
+
 struct SolverOutput;
 // A converged solver state (velocity, pressure, fluidity on its grid) that another solve of the
 // same silo can start from, on any grid (interpolated bilinearly).

@@ -28,6 +28,7 @@
 #include "compare/io/atomic_file.hpp"
 #include "compare/io/json_file.hpp"
 #include "continuum/continuum_run.hpp"
+#include "continuum/rheology_curves.hpp"
 
 namespace siloapp {
 namespace fs = std::filesystem;
@@ -297,7 +298,7 @@ DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s
     // The verdict over every model run of DIR, this calibration included.
     std::vector<fs::path> dirs;
     for (const auto& p : points) dirs.push_back(p.dir);
-    const auto v = silo::write_verdict(dir, dirs);
+    const auto v = silo::write_verdict(dir, dirs, silo::continuum::verdict_run_curves);
     std::cout << "verdict (" << (dir / "compare" / "summary.json").string() << "), ranked by chi2 per term:";
     for (const auto& label : v["ranking"]) std::cout << "\n  " << label.get<std::string>();
     std::cout << "\n";

@@ -30,6 +30,7 @@
 #include "compare/io/provenance.hpp"
 #include "compare/side_by_side.hpp"
 #include "continuum/continuum_run.hpp"
+#include "continuum/rheology_curves.hpp"
 #include "dem/bench.hpp"
 #include "dem/dem_run.hpp"
 
@@ -530,7 +531,7 @@ int main(int argc, char** argv) {
         if (calibrated && !by_model)
           for (auto& r : runs)
             if (r.kind == "case") r.label = r.model + " (mu(I) calibrated from the cells, calibration/)";
-        comparison["verdict"] = silo::verdict_json({dir}, runs);
+        comparison["verdict"] = silo::verdict_json({dir}, runs, silo::continuum::verdict_run_curves);
         comparison["verdict"]["calibration_consistency"] = silo::calibration_consistency(dir);
         comparison["verdict"].erase("warnings");  // explained with the summary's nulls
         for (auto& r : silo::verdict_null_reasons("verdict.")) null_reasons.push_back(std::move(r));

@@ -47,6 +47,7 @@
 #include "compare/sweep/sweep_fits.hpp"
 #include "compare/calibration/verdict.hpp"
 #include "continuum/continuum_run.hpp"
+#include "continuum/rheology_curves.hpp"
 #include "dem/dem_run.hpp"
 #include "dem/fill.hpp"
 
@@ -563,7 +564,8 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
       if (dem_done(sweep_dir / p.dir)) dirs.push_back(sweep_dir / p.dir);
     if (!dirs.empty()) {
       try {
-        comparison["verdict"] = silo::verdict_json(dirs, silo::find_verdict_runs(sweep_dir, dirs));
+        comparison["verdict"] =
+            silo::verdict_json(dirs, silo::find_verdict_runs(sweep_dir, dirs), silo::continuum::verdict_run_curves);
         comparison["verdict"]["calibration_consistency"] = silo::calibration_consistency(sweep_dir);
         comparison["verdict"].erase("warnings");  // explained below under "verdict."
       } catch (const std::exception& e) {

@@ -108,6 +108,7 @@ std::vector<VerdictRun> find_verdict_runs(const fs::path& dir, const std::vector
       nlohmann::json params = nlohmann::json::object();
       const nlohmann::json fitted = j.value("parameters", nlohmann::json::array());
       nlohmann::json start_params = nlohmann::json::object();
+      const nlohmann::json fixed = j.contains("fixed") && j["fixed"].is_object() ? j["fixed"] : nlohmann::json::object();
       for (const auto& p : fitted) {
         params[p.value("key", "")] = p["value"];
         start_params[p.value("key", "")] = p["start"];
@@ -119,6 +120,7 @@ std::vector<VerdictRun> find_verdict_runs(const fs::path& dir, const std::vector
         r.model = model;
         r.label = model + (start_from.find("cell calibration") != std::string::npos ? " (cell-calibrated)" : " (start file)");
         r.parameters = start_params;
+        r.fixed = fixed;
         r.source = f.string() + " start (" + start_from + ")";
         r.point_summaries = evaluation_summaries(j["start"], j["start"], point_dirs);
         runs.push_back(std::move(r));
@@ -129,6 +131,7 @@ std::vector<VerdictRun> find_verdict_runs(const fs::path& dir, const std::vector
         r.model = model;
         r.label = model + " (discharge-calibrated" + (j.value("status", "ok") == "ok" ? "" : ", " + j.value("status", "")) + ")";
         r.parameters = params;
+        r.fixed = fixed;
         r.source = f.string() + " final";
         r.point_summaries = evaluation_summaries(j["final"], j.value("start", nlohmann::json::object()), point_dirs);
         runs.push_back(std::move(r));
@@ -137,7 +140,8 @@ std::vector<VerdictRun> find_verdict_runs(const fs::path& dir, const std::vector
   return runs;
 }
 
-nlohmann::json verdict_json(const std::vector<fs::path>& point_dirs, const std::vector<VerdictRun>& runs) {
+nlohmann::json verdict_json(const std::vector<fs::path>& point_dirs, const std::vector<VerdictRun>& runs,
+                            const VerdictCurves& curves) {
   // The DEM side and the points' geometry, read once.
   std::vector<SweepPointResult> base;
   for (const auto& p : point_dirs) {
@@ -159,6 +163,16 @@ nlohmann::json verdict_json(const std::vector<fs::path>& point_dirs, const std::
   for (const auto& run : runs) {
     nlohmann::json rj = {{"label", run.label}, {"model", run.model}, {"kind", run.kind},
                          {"parameters", run.parameters}, {"source", run.source}};
+    if (!run.fixed.empty()) rj["fixed"] = run.fixed;
+    // The model's own mu(I) and Phi(I) (sampled by the continuum's code, passed in).
+    rj["curves"] = nullptr;
+    if (curves && !point_dirs.empty()) {
+      try {
+        rj["curves"] = curves(point_dirs.front() / "case.toml", run);
+      } catch (const std::exception& e) {
+        rj["curves_error"] = e.what();
+      }
+    }
     rj["points"] = nlohmann::json::array();
     double chi2 = 0, chi2_mf = 0;
     std::size_t terms = 0, agree = 0, compared = 0;
@@ -246,6 +260,9 @@ std::vector<NullReason> verdict_null_reasons(const std::string& prefix) {
           {prefix + "runs*.fits.*", "the fit could not be made on one side (a single point, or see compare/fits.json)"},
           {prefix + "runs*.points*", "the side has no value there: see that side's summary warnings"},
           {prefix + "runs*.parameters*", "not recorded by the run's summary"},
+          {prefix + "runs*.curves", "the model curves were not sampled: curves_error says why, or the verdict was "
+                                    "made without the continuum's rheology models"},
+          {prefix + "runs*.curves.*", "the model gives no finite value there"},
           {prefix + "calibration_consistency*.largest_abs_z", "nothing was compared (its reason says why)"},
           {prefix + "calibration_consistency*.parameters*",
            "one of the calibrations has no value or standard error for the parameter (see its calibration file)"}};
@@ -270,9 +287,10 @@ nlohmann::json calibration_consistency(const fs::path& dir) {
   return out;
 }
 
-nlohmann::json write_verdict(const fs::path& dir, const std::vector<fs::path>& point_dirs) {
+nlohmann::json write_verdict(const fs::path& dir, const std::vector<fs::path>& point_dirs,
+                             const VerdictCurves& curves) {
   const auto runs = find_verdict_runs(dir, point_dirs);
-  nlohmann::json v = verdict_json(point_dirs, runs);
+  nlohmann::json v = verdict_json(point_dirs, runs, curves);
   v["calibration_consistency"] = calibration_consistency(dir);
   const fs::path f = dir / "compare" / "summary.json";
   nlohmann::json s = fs::exists(f) ? read_json_file(f) : nlohmann::json::object();

@@ -13,10 +13,13 @@
 // run as the continuum side; chi2 = sum ((continuum - DEM) / combined error)^2 over the per-point
 // quantities with a finite combined error, chi2 of m_f alone, and the goal: m_f within 3 %
 // of the DEM's at every point, y_t0 within 2 d, K_base and K_t within 15 %. Runs are ranked by
-// chi2 per term.
+// chi2 per term. Each run also gets its model's mu(I) and Phi(I) sampled by the model's own code
+// (`curves`, through a VerdictCurves function the app passes in: silo_compare cannot link the
+// continuum's rheology models), for the verdict's figure of the curves over the DEM's cells.
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -37,7 +40,16 @@ struct VerdictRun {
   nlohmann::json parameters;       // the rheology the run used
   std::string source;              // where it was read
   std::vector<nlohmann::json> point_summaries;
+  // A calibration's keys held in every solve ({"rheology.I0": 0.22}: discharge.json "fixed", e.g.
+  // the cell calibration's I0), which `parameters` (the free keys) do not list.
+  nlohmann::json fixed = nlohmann::json::object();
 };
+
+// The model curves of a run: `case_file` (the first point's case.toml) with the run's parameters
+// and fixed keys, its model's friction(I) and packing_fraction(I) as a JSON object
+// ({"I": [...], "mu": [...], "phi": [...], ...}; continuum/rheology_curves.hpp). Throws when the
+// model cannot be made; the verdict then writes null and the reason.
+using VerdictCurves = std::function<nlohmann::json(const std::filesystem::path& case_file, const VerdictRun& run)>;
 
 // The runs found in the point directories and DIR/calibration/ (see above).
 std::vector<VerdictRun> find_verdict_runs(const std::filesystem::path& dir,
@@ -45,8 +57,10 @@ std::vector<VerdictRun> find_verdict_runs(const std::filesystem::path& dir,
 
 // The verdict object: {"criterion", "goal_definition", "runs": [...], "ranking": [labels],
 // "warnings"} (explain_nulls with verdict_null_reasons(""); drop "warnings" when embedding it).
-// `point_dirs` give the DEM side (dem/summary.json, case.toml).
-nlohmann::json verdict_json(const std::vector<std::filesystem::path>& point_dirs, const std::vector<VerdictRun>& runs);
+// `point_dirs` give the DEM side (dem/summary.json, case.toml). With `curves`, every run gets
+// "curves" (null and "curves_error" when the sampling throws); without, "curves" is null.
+nlohmann::json verdict_json(const std::vector<std::filesystem::path>& point_dirs, const std::vector<VerdictRun>& runs,
+                            const VerdictCurves& curves = {});
 
 // Why the verdict's values are null, for explain_nulls on a summary that holds the verdict under
 // `prefix` ("verdict." in compare/summary.json; "" for the verdict alone).
@@ -58,6 +72,7 @@ nlohmann::json calibration_consistency(const std::filesystem::path& dir);
 
 // Builds the verdict of DIR and writes it into DIR/compare/summary.json under "verdict" (the file
 // created when absent, atomically), with `calibration_consistency` above. Returns the verdict.
-nlohmann::json write_verdict(const std::filesystem::path& dir, const std::vector<std::filesystem::path>& point_dirs);
+nlohmann::json write_verdict(const std::filesystem::path& dir, const std::vector<std::filesystem::path>& point_dirs,
+                             const VerdictCurves& curves = {});
 
 }  // namespace silo

@@ -69,3 +69,45 @@ TEST(Verdict, MatchesHandComputedAgreementChi2GoalAndRanking) {
   EXPECT_TRUE(v.contains("warnings"));
   fs::remove_all(root);
 }
+
+// The model curves come from the function passed in (the app passes the continuum's sampler): each
+// run gets what it returns, a throwing one gives null and the reason, none gives null; a discharge
+// calibration's held keys reach the run as `fixed`.
+TEST(Verdict, RunsCarryTheirModelCurvesAndFixedKeys) {
+  const fs::path root = fs::temp_directory_path() / "siloflow_verdict_curves_test";
+  fs::remove_all(root);
+  const std::vector<fs::path> pts = {point(root, 9, 27.0, 0.3, 19.0)};
+  fs::create_directories(root / "calibration" / "mu_of_I");
+  nlohmann::json dj = {{"model", "mu_of_I"}, {"start_from", "the cell calibration x/rheology.toml"},
+                       {"fixed", {{"rheology.I0", 0.22}}},
+                       {"parameters", {{{"key", "rheology.mu_2"}, {"value", 1.4}, {"start", 0.8}}}},
+                       {"start", {{"points", {{{"point", "D9"}, {"value", {{"mass_flow_rate", 28.0}}}}}}}},
+                       {"final", {{"points", {{{"point", "D9"}, {"value", {{"mass_flow_rate", 27.1}}}}}}}}};
+  std::ofstream(root / "calibration" / "mu_of_I" / "discharge.json") << dj.dump();
+  const auto runs = find_verdict_runs(root, pts);
+  ASSERT_EQ(runs.size(), 2u);  // the start (cells) and the final solves
+  for (const auto& r : runs) EXPECT_DOUBLE_EQ(r.fixed.at("rheology.I0").get<double>(), 0.22) << r.label;
+  EXPECT_DOUBLE_EQ(runs[0].parameters.at("rheology.mu_2").get<double>(), 0.8);
+  EXPECT_DOUBLE_EQ(runs[1].parameters.at("rheology.mu_2").get<double>(), 1.4);
+  fs::path seen;
+  const VerdictCurves sampler = [&](const fs::path& case_file, const VerdictRun& r) -> nlohmann::json {
+    seen = case_file;
+    if (r.kind == "cells") throw std::runtime_error("refused");
+    const double mu_2 = r.parameters.at("rheology.mu_2").get<double>();
+    return {{"I", {0.22}}, {"mu", {(0.32 + mu_2) / 2}}, {"phi", {0.84}}};
+  };
+  const auto v = verdict_json(pts, runs, sampler);
+  EXPECT_EQ(seen, pts.front() / "case.toml");
+  const auto& cells = v["runs"][0];
+  EXPECT_TRUE(cells["curves"].is_null());
+  EXPECT_EQ(cells["curves_error"], "refused");
+  EXPECT_DOUBLE_EQ(cells["fixed"]["rheology.I0"].get<double>(), 0.22);
+  EXPECT_NEAR(v["runs"][1]["curves"]["mu"][0].get<double>(), (0.32 + 1.4) / 2, 1e-12);
+  // The null is explained.
+  bool explained = false;
+  for (const auto& w : v["warnings"]) explained = explained || w.get<std::string>().find("runs[*].curves (1 values): the model curves were not sampled") != std::string::npos;
+  EXPECT_TRUE(explained) << v["warnings"].dump();
+  // Without a sampler: null curves.
+  EXPECT_TRUE(verdict_json(pts, runs)["runs"][1]["curves"].is_null());
+  fs::remove_all(root);
+}

@@ -13,6 +13,7 @@
 
 #include "compare/case/case_file.hpp"
 #include "continuum/rheology.hpp"
+#include "continuum/rheology_curves.hpp"
 #include "continuum/rheology_model.hpp"
 
 namespace sc = silo::continuum;
@@ -220,4 +221,51 @@ TEST(RheologyModel, CommandLineExitsWithTwoNamingTheKey) {
     const auto [code, err] = check_with(good);
     EXPECT_EQ(code, 0) << good << "\n" << err;
   }
+}
+
+// The verdict's model curves (continuum/rheology_curves.hpp): each model's own mu(I) and Phi(I)
+// at hand-computable points, with a run's free and fixed keys applied to the point's case.
+TEST(RheologyCurves, VerdictRunCurvesAtHandComputedPoints) {
+  const auto I = sc::curve_inertial_numbers();
+  ASSERT_EQ(I.size(), 51u);
+  EXPECT_DOUBLE_EQ(I.front(), 1e-4);
+  EXPECT_NEAR(I[30], 0.1, 1e-15);
+  EXPECT_NEAR(I[40], 1.0, 1e-15);
+  EXPECT_NEAR(I.back(), 10.0, 1e-13);
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "siloflow_rheology_curves_test";
+  std::filesystem::create_directories(dir);
+  const auto case_file = dir / "case.toml";
+  std::ofstream(case_file) << "[silo]\nwidth = 40.0\nfill_height = 250.0\norifice = 9\n";
+  // A discharge calibration: mu_2 and mu_s free, I0 held at the cell calibration's 0.1. At I = I0
+  // the Jop law is (mu_s + mu_2) / 2 = 0.6; at I = 1, 0.3 + 0.6 / 1.1.
+  silo::VerdictRun dis{"d", "mu_of_I", "discharge", {{"rheology.mu_2", 0.9}, {"rheology.mu_s", 0.3}}, "test", {},
+                       {{"rheology.I0", 0.1}}};
+  const nlohmann::json c = sc::verdict_run_curves(case_file, dis);
+  ASSERT_EQ(c["I"].size(), 51u);
+  EXPECT_NEAR(c["mu"][30].get<double>(), 0.6, 1e-12);
+  EXPECT_NEAR(c["mu"][40].get<double>(), 0.3 + 0.6 / 1.1, 1e-12);
+  EXPECT_DOUBLE_EQ(c["phi"][30].get<double>(), 0.84);  // incompressible: bulk_density(case), phi0
+  EXPECT_EQ(c["model"], "mu_of_I");
+  EXPECT_DOUBLE_EQ(c["parameters"]["I0"].get<double>(), 0.1);
+  // The case's own run, as a continuum summary records it (bare keys, its bulk_density): the
+  // literature mu(I) (0.32, 0.60, 0.40) at I = 1 is 0.32 + 0.28 / 1.4 = 0.52.
+  silo::VerdictRun lit{"c", "mu_of_I", "case", {{"mu_s", 0.32}, {"mu_2", 0.6}, {"I0", 0.4}, {"bulk_density", 0.82},
+                                                 {"regularisation", "clamp"}, {"model", "mu_of_I"}}, "test", {}, {}};
+  const nlohmann::json l = sc::verdict_run_curves(case_file, lit);
+  EXPECT_NEAR(l["mu"][40].get<double>(), 0.52, 1e-12);
+  EXPECT_DOUBLE_EQ(l["phi"][0].get<double>(), 0.82);
+  // The compressible model: Phi(I_phi) = (phi_max + phi_min) / 2 = 0.72 with I_phi = 1.
+  silo::VerdictRun phi{"p", "mu_of_I_phi_of_I", "cells",
+                       {{"rheology.phi_min", 0.6}, {"rheology.phi_max", 0.84}, {"rheology.I_phi", 1.0}}, "test", {}, {}};
+  const nlohmann::json p = sc::verdict_run_curves(case_file, phi);
+  EXPECT_NEAR(p["phi"][40].get<double>(), 0.72, 1e-12);
+  EXPECT_NEAR(p["phi"][30].get<double>(), 0.84 - 0.24 * 0.1 / 1.1, 1e-12);
+  // The nonlocal model's local law mu_s + b I, b = (mu_2 - mu_s) / I0 = 0.7 for the case's values.
+  silo::VerdictRun nl{"n", "nonlocal", "case", nlohmann::json::object(), "test", {}, {}};
+  const nlohmann::json n = sc::verdict_run_curves(case_file, nl);
+  EXPECT_NEAR(n["mu"][30].get<double>(), 0.32 + 0.7 * 0.1, 1e-12);
+  // A parameter the model refuses (mu_2 below mu_s) throws, naming the key.
+  silo::VerdictRun bad{"b", "mu_of_I", "discharge", {{"rheology.mu_2", 0.1}}, "test", {}, {}};
+  EXPECT_THROW((void)sc::verdict_run_curves(case_file, bad), silo::CaseError);
+  std::filesystem::remove_all(dir);
 }
