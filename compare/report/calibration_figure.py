@@ -29,7 +29,7 @@ def read_cells(path: Path) -> dict[str, np.ndarray] | None:
     return {n: np.asarray(data[n], float) for n in data.dtype.names}
 
 
-def _binned_medians(I: np.ndarray, mu: np.ndarray, per_decade: int = 5):
+def binned_medians(I: np.ndarray, mu: np.ndarray, per_decade: int = 5):
     """Median and interquartile range of mu in logarithmic I bins with at least 10 cells."""
     lo = math.floor(np.log10(I.min()) * per_decade) / per_decade
     hi = math.ceil(np.log10(I.max()) * per_decade) / per_decade
@@ -82,7 +82,7 @@ def fig_mu_of_I(cal_dir: Path, calibration: dict | None, out: Path) -> Figure | 
             label = Path(str(names[s])).parent.parent.name if s < len(names) else f"source {s}"
         ax.scatter(I[sel], mu[sel], s=4, alpha=alpha, lw=0,
                    color=cmap(0.85 * k / max(len(sources) - 1, 1)) if len(sources) > 1 else "0.4", label=label)
-    c, m, q1, q3 = _binned_medians(I, mu)
+    c, m, q1, q3 = binned_medians(I, mu)
     if c.size:
         ax.errorbar(c, m, yerr=[m - q1, q3 - m], fmt="s", color="k", ms=4, capsize=2, lw=0.8,
                     label="median per bin (IQR)", zorder=5)

@@ -10,8 +10,10 @@ compare/summary.json, the figures, and a note for everything missing. For a swee
 representative point, and writes SWEEPDIR/report.html with the points, the fits and the sweep's
 compared numbers; a sweep run with --calibrated (continuum_calibrated/ in its points) also gets the
 DEM-against-calibrated-continuum numbers, the calibration (SWEEPDIR/calibration/calibration.json)
-and the calibrated side in its tables and figures. The PNGs are embedded (base64), the CSS is
-inline: the file stands alone.
+and the calibrated side in its tables and figures. Where compare/summary.json has a "verdict", both
+kinds show it ranked with its figures (verdict_figures.py: m_f against D and H, every run's model
+mu(I) and Phi(I) over the DEM's cells, the fluidity fields side by side). The PNGs are embedded
+(base64), the CSS is inline: the file stands alone.
 Exit code 2 when the path is neither kind of directory.
 """
 
@@ -342,7 +344,7 @@ def result_body(res: Result, figdir: Path, notes: list[str], heading_level: int 
            ([f"<{h}>Compared numbers: DEM against the continuum with the DEM-calibrated mu(I)</{h}>", cal]
             if cal is not None else []) + \
            result_calibration_section(res, figdir, notes, h) + \
-           verdict_section(res.compare, figdir, notes, h) + \
+           verdict_section(res.compare, figdir, notes, h, res.dir, {res.dir.name: res}) + \
            [f"<{h}>Runs</{h}>", side_details(res),
             f"<{h}>Case as run</{h}>", f"<p class='small'>{esc(res.dir / 'case.toml')}</p>", case,
             f"<{h}>Figures</{h}>"] + [embed(f) for f in figs] + \
@@ -368,9 +370,12 @@ def _q_cells(q: dict | None) -> list[str]:
             fmt_num(num((q or {}).get("ratio"))), agree_cell((q or {}).get("agree"))]
 
 
-def verdict_section(compare: dict | None, figdir: Path, notes: list[str], h: str = "h2") -> list[str]:
+def verdict_section(compare: dict | None, figdir: Path, notes: list[str], h: str = "h2",
+                    base: Path | None = None, results: dict | None = None) -> list[str]:
     """The verdict siloflow wrote into compare/summary.json: the ranking, the fits and every point
-    of every run (nothing is computed here)."""
+    of every run, and its figures (nothing is computed here). `base` is the result or sweep
+    directory (its calibration/ holds the DEM cells), `results` maps the verdict's point names to
+    their loaded results (for the fluidity fields)."""
     v = compare.get("verdict") if isinstance(compare, dict) else None
     if not isinstance(v, dict) or not v.get("runs"):
         return []
@@ -425,7 +430,15 @@ def verdict_section(compare: dict | None, figdir: Path, notes: list[str], h: str
     # A single point has no m_f(D) or m_f(H) to draw: nothing is missing then.
     if max((len(r.get("points", [])) for r in v["runs"]), default=0) > 1:
         notes.extend(skipped)
-    out += [embed(f) for f in figs]
+    if base is not None:
+        more, skipped = verdict_figures.curves_figure(v, base, figdir)
+        figs += more
+        notes.extend(skipped)
+    if results:
+        more, skipped = verdict_figures.fluidity_figure(v, results, figdir)
+        figs += more
+        notes.extend(skipped)
+    out += [embed(f) for f in figs]  # each figure's notes under it
     return out
 
 
@@ -761,7 +774,8 @@ def sweep_report(path: Path) -> Path:
     if cal is not None:
         body += ["<h2>Compared numbers (sweep): DEM against the continuum with the DEM-calibrated mu(I)</h2>", cal]
     body += calibration_section(sw, notes)
-    body += verdict_section(sw.compare, path / "figures", notes)
+    body += verdict_section(sw.compare, path / "figures", notes, "h2", path,
+                            {p.dir.name: p.result for p in sw.points if p.result is not None})
     body += (group_tables(sw, notes, path) if sw.varied_keys else ["<h2>Fits</h2>", fits_tables(sw.fits, path)])
     body += ["<h2>Points</h2>", points_table(sw), "<h2>Sweep figures</h2>"] + figure_html
     rep = representative(sw)

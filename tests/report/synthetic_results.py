@@ -102,6 +102,8 @@ def make_fields(W, D, H, side):
         "dvy_dy": (dvy, "sqrt(g/d)", "d v_y / d y", se(dvy, 0.05, 5e-4)),
         "mu_effective": (0.3 + 0.2 * inertial / (0.4 + inertial), "1", "mu", None),
     }
+    # siloflow's derived fluidity (compare/fields/derived_fields.hpp, add_gammadot_over_mu).
+    f["gammadot_over_mu"] = (shear / f["mu_effective"][0], "sqrt(g/d)", "granular fluidity g = gammadot / mu", None)
     if dem:
         f["sigma_k_yy"] = (0.01 * p, "rho g d", "kinetic stress yy", None)
         f["sigma_c_yy"] = (1.09 * p, "rho g d", "contact stress yy", None)
@@ -437,9 +439,10 @@ if __name__ == "__main__":  # build a synthetic result and sweep for looking at 
     print(root)
 
 
-def verdict(points=((9.0, 250.0), (14.0, 250.0))):
+def verdict(points=((9.0, 250.0), (14.0, 250.0)), first_name=None):
     """A verdict as siloflow writes it into compare/summary.json (compare/calibration/verdict.hpp):
-    two runs, the discharge-calibrated one ranked first."""
+    two runs, the discharge-calibrated one ranked first. `first_name` names the first point (a
+    result directory's verdict names its one point by the directory's name)."""
     def q(d, c, de=0.5, ce=0.4):
         comb = (de ** 2 + ce ** 2) ** 0.5
         return {"dem": {"value": d, "stderr": de}, "continuum": {"value": c, "stderr": None,
@@ -447,9 +450,9 @@ def verdict(points=((9.0, 250.0), (14.0, 250.0))):
                 "ratio": c / d, "difference": c - d, "combined_error": comb, "agree": abs(c - d) <= 2 * comb}
 
     def run(label, kind, scale, chi2):
-        pts = [{"point": f"H{H:g}_D{D:g}", "orifice": D, "fill_height": H,
+        pts = [{"point": first_name if k == 0 and first_name else f"H{H:g}_D{D:g}", "orifice": D, "fill_height": H,
                 "mass_flow_rate": q(1.4 * D ** 1.5, scale * 1.4 * D ** 1.5), "y_t_axis": q(20.0, 23.0),
-                "sigma_yy_at_y_t_axis": q(30.0, 15.0), "sigma_yy_base_mean": q(80.0, 45.0)} for D, H in points]
+                "sigma_yy_at_y_t_axis": q(30.0, 15.0), "sigma_yy_base_mean": q(80.0, 45.0)} for k, (D, H) in enumerate(points)]
         return {"label": label, "model": "nonlocal", "kind": kind, "parameters": {"rheology.mu_2": 0.7},
                 "source": "synthetic", "points": pts, "fits": {"C_prime": q(1.41, 1.55, 0.02, 0.01)},
                 "chi2": chi2, "chi2_terms": 8, "chi2_per_term": chi2 / 8, "chi2_mass_flow_rate": chi2 / 2,
@@ -458,6 +461,12 @@ def verdict(points=((9.0, 250.0), (14.0, 250.0))):
                          "K_within_15_percent": None}}
     runs = [run("nonlocal (case parameters)", "case", 1.2, 400.0),
             run("nonlocal (discharge-calibrated)", "discharge", 1.01, 90.0)]
+    # The model curves siloflow samples (continuum/rheology_curves.hpp): the nonlocal local law
+    # mu_s + b I and its constant bulk density; the second run's sampling refused.
+    grid = [10.0 ** (-4 + k / 10) for k in range(51)]
+    runs[0]["curves"] = {"I": grid, "mu": [0.32 + 0.7 * i for i in grid], "phi": [0.84] * len(grid)}
+    runs[1]["curves"] = None
+    runs[1]["curves_error"] = "synthetic refusal of the model"
     return {"criterion": "synthetic criterion", "goal_definition": "synthetic goal",
             "chi2_definition": "synthetic chi2", "runs": runs,
             "ranking": ["nonlocal (discharge-calibrated)", "nonlocal (case parameters)"],
@@ -468,3 +477,20 @@ def verdict(points=((9.0, 250.0), (14.0, 250.0))):
                                              "discharge": 1.0, "discharge_stderr": 0.04, "difference": 0.3,
                                              "relative_difference": 0.3 / 0.7, "z": 6.0,
                                              "consistent": False}]}]}
+
+
+def write_cells_csv(d: Path, model: str = "nonlocal", n: int = 400, seed: int = 3) -> Path:
+    """DIR/calibration/MODEL/cells/cells.csv as siloflow's cell calibration writes it (the columns
+    of compare/calibration/cell_calibration.cpp), flowing cells scattered about a mu(I) law."""
+    rng = np.random.default_rng(seed)
+    path = Path(d) / "calibration" / model / "cells" / "cells.csv"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    I = 10.0 ** rng.uniform(-3.5, 0.0, n)
+    mu = 0.25 + 0.3 * I / (0.2 + I) + rng.normal(0, 0.03, n)
+    phi = 0.84 - 0.2 * I / (0.5 + I) + rng.normal(0, 0.01, n)
+    lines = ["source,x,y,I,mu,mu_stderr,gammadot,gammadot_stderr,phi,phi_stderr,P,P_stderr,g,lap_g,g_loc,nonlocal"]
+    for k in range(n):
+        lines.append(f"0,{k % 40 - 19.5},{k // 40 + 1.5},{I[k]!r},{mu[k]!r},0.03,{I[k] * 10!r},0.01,{phi[k]!r},"
+                     f"0.01,100,5,{I[k] * 10 / mu[k]!r},,,")
+    path.write_text("\n".join(lines) + "\n")
+    return path

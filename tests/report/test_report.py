@@ -85,8 +85,9 @@ def setUpModule():
     syn.make_result_dir(TMP / "dem_only", H=50.0, sides=("dem",), compare=False)
     syn.make_result_dir(TMP / "full_verdict", H=70.0)
     cmp = json.loads((TMP / "full_verdict" / "compare" / "summary.json").read_text())
-    cmp["verdict"] = syn.verdict()
+    cmp["verdict"] = syn.verdict(first_name="full_verdict")
     (TMP / "full_verdict" / "compare" / "summary.json").write_text(json.dumps(cmp))
+    syn.write_cells_csv(TMP / "full_verdict")
     syn.make_result_dir(TMP / "corrupt", H=50.0)
     for side in ("dem", "continuum"):
         (TMP / "corrupt" / side / "fields.h5").write_bytes(b"this is not an HDF5 file")
@@ -337,6 +338,18 @@ class Checks(unittest.TestCase):
         m = re.search(r"<td[^>]*>rheology\.mu_2</td><td>0\.700 ± 0\.030</td><td>1\.000 ± 0\.040</td><td>6</td>", html)
         self.assertIsNotNone(m, "the consistency row of mu_2")
         self.assertTrue((TMP / "full_verdict" / "figures" / "verdict_mass_flow_rate.png").exists())
+        # The model curves over the DEM's cells (the calibration's cells.csv) and the fluidity
+        # fields side by side, embedded; what is missing is said under them.
+        figs = [TMP / "full_verdict" / "figures" / n for n in ("verdict_mu_phi_of_I.png", "verdict_fluidity.png")]
+        for f in figs:
+            self.assert_png(f)
+        self.assert_embeds(html, figs)
+        self.assertIn("Model friction mu(I) and packing fraction Phi(I) over the DEM&#x27;s cells", html)
+        self.assertIn("calibration/nonlocal/cells/cells.csv", html)
+        self.assertIn("nonlocal (discharge-calibrated): no model curves (synthetic refusal of the model)", html)
+        self.assertIn("Granular fluidity g: DEM and continuum runs (point full_verdict)", html)
+        self.assertIn("nonlocal (discharge-calibrated): no fields (a calibration&#x27;s solves are cached", html)
+        self.assertNotIn("has no &#x27;gammadot_over_mu&#x27; field", html)
         self.assertNotIn("Verdict", self.html(TMP / "full"))
         # The verdict is not a compared quantity of the top-level table.
         self.assertNotIn("verdict /", html)
