@@ -56,10 +56,20 @@ class ContinuumBatchSolver {
     // first batch of a process, e.g. a resumed calibration) starts from its first converged solve
     // of this batch once there is one (a nearby parameter set), not each from rest.
     auto base = warm_;
+    // One failed solve rejects a trial step or ends the calibration (BatchSolver's contract), so
+    // the rank's later solves of the batch are not made: each would cost up to the solver's
+    // iteration limit for nothing (measured: a Janssen trial at mu_s 0.05 spent 600 iterations on
+    // its first point, then solved the other six).
+    std::string first_failure;
     for (std::size_t k = 0; k < reqs.size(); ++k) {
       const auto& q = reqs[k];
       if (static_cast<int>(q.point % static_cast<std::size_t>(s_.size)) != s_.rank) continue;
       double* b = &buf[k * stride];
+      if (!first_failure.empty()) {
+        const std::string skipped = "not solved: an earlier solve of this batch failed (" + first_failure + ")";
+        std::strncpy(&msg[k * kMessageBytes], skipped.c_str(), kMessageBytes - 1);
+        continue;
+      }
       std::string failure;
       try {
         silo::continuum::SolverState state;
@@ -87,6 +97,7 @@ class ContinuumBatchSolver {
         failure = e.what();
       }
       std::strncpy(&msg[k * kMessageBytes], failure.c_str(), kMessageBytes - 1);
+      if (!failure.empty()) first_failure = "point " + std::to_string(q.point) + ": " + failure;
       log_.flush();
       if (solved) solved(k, solution(buf, msg, k));  // cached now: an interruption keeps it
     }

@@ -102,7 +102,9 @@ struct SolveRequest {
 using SolvedHook = std::function<void(std::size_t k, const PointSolution&)>;
 
 // Solves a batch; the results in the order of the requests. Collective under MPI: every rank
-// passes the same batch and receives every result.
+// passes the same batch and receives every result. A solver may stop making solves after one has
+// failed (the rest returned not converged, with the reason in `failure`): one failure rejects a
+// trial step (a batch of one parameter set) or ends the calibration either way.
 using BatchSolver = std::function<std::vector<PointSolution>(const std::vector<SolveRequest>&, const SolvedHook&)>;
 
 struct DischargeCalibrationOptions {

@@ -139,13 +139,18 @@ TEST(DischargeCalibrationRun, ASolveThatFailsSaysSoWithExit1) {
   // The compressible model with the central (averaged) face density of its mass flux does not
   // converge on this silo at h = 0.5 (docs/continuum-numerics.md section 12; the model test
   // CompressibleSiloConvergesAtHalfCellWithTheDonorCellMassFlux checks that it fails): the
-  // calibration must stop at the first solve, naming the point.
-  const fs::path dir = make_synthetic("fails", "mu_of_I", "rheology.mu_2", 0.75, {6},
+  // calibration must stop at the first solve, naming the point, and the batch's later point is not
+  // solved at all (one failure ends the calibration either way).
+  const fs::path dir = make_synthetic("fails", "mu_of_I", "rheology.mu_2", 0.75, {6, 8},
                                       "[continuum.petsc]\nsteady_mass_flux = \"central\"\n");
   const auto f = siloflow("calibrate '" + dir.string() + "' --target discharge --model mu_of_I_phi_of_I --free rheology.mu_2",
                           dir / "calibrate.log");
   EXPECT_EQ(f.status, 1) << f.output;
   EXPECT_NE(f.output.find("cannot fit: the continuum solve of P6"), std::string::npos) << f.output;
+  const std::string log = read(dir / "calibration" / "mu_of_I_phi_of_I" / "solver_rank0.log");
+  std::size_t solves = 0;
+  for (std::size_t at = log.find("== "); at != std::string::npos; at = log.find("\n== ", at + 1)) ++solves;
+  EXPECT_EQ(solves, 1u) << "only the failed solve is made:\n" << log.substr(0, 2000);
 }
 
 TEST(DischargeCalibrationRun, InvalidInputIsExit2NamingTheOption) {
