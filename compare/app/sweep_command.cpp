@@ -564,10 +564,8 @@ int cmd_sweep(const SweepArgs& a, const Session& s) {
       if (dem_done(sweep_dir / p.dir)) dirs.push_back(sweep_dir / p.dir);
     if (!dirs.empty()) {
       try {
-        comparison["verdict"] =
-            silo::verdict_json(dirs, silo::find_verdict_runs(sweep_dir, dirs), silo::continuum::verdict_run_curves);
-        comparison["verdict"]["calibration_consistency"] = silo::calibration_consistency(sweep_dir);
-        comparison["verdict"].erase("warnings");  // explained below under "verdict."
+        comparison["verdict"] = silo::summary_verdict(sweep_dir, dirs, silo::find_verdict_runs(sweep_dir, dirs),
+                                                      silo::continuum::verdict_run_curves);
       } catch (const std::exception& e) {
         std::cerr << "warning: sweep: no verdict: " << e.what() << "\n";
       }

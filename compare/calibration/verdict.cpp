@@ -287,15 +287,20 @@ nlohmann::json calibration_consistency(const fs::path& dir) {
   return out;
 }
 
-nlohmann::json write_verdict(const fs::path& dir, const std::vector<fs::path>& point_dirs,
-                             const VerdictCurves& curves) {
-  const auto runs = find_verdict_runs(dir, point_dirs);
+nlohmann::json summary_verdict(const fs::path& dir, const std::vector<fs::path>& point_dirs,
+                               const std::vector<VerdictRun>& runs, const VerdictCurves& curves) {
   nlohmann::json v = verdict_json(point_dirs, runs, curves);
   v["calibration_consistency"] = calibration_consistency(dir);
+  v.erase("warnings");  // explained in the summary's own warnings, under "verdict."
+  return v;
+}
+
+nlohmann::json write_verdict(const fs::path& dir, const std::vector<fs::path>& point_dirs,
+                             const VerdictCurves& curves) {
+  nlohmann::json v = summary_verdict(dir, point_dirs, find_verdict_runs(dir, point_dirs), curves);
   const fs::path f = dir / "compare" / "summary.json";
   nlohmann::json s = fs::exists(f) ? read_json_file(f) : nlohmann::json::object();
   s["verdict"] = v;
-  s["verdict"].erase("warnings");  // explained in the summary's own warnings, under "verdict."
   explain_nulls(s, verdict_null_reasons("verdict."));
   write_file_atomically(f, s.dump(2) + "\n");
   return v;

@@ -70,6 +70,12 @@ std::vector<NullReason> verdict_null_reasons(const std::string& prefix);
 // against the discharge calibration, calibration_consistency.hpp), each with its `model`, by model.
 nlohmann::json calibration_consistency(const std::filesystem::path& dir);
 
+// The verdict as a compare/summary.json holds it: verdict_json of `runs` with
+// `calibration_consistency` of DIR, without its own "warnings" (the summary explains the nulls,
+// under "verdict.": verdict_null_reasons).
+nlohmann::json summary_verdict(const std::filesystem::path& dir, const std::vector<std::filesystem::path>& point_dirs,
+                               const std::vector<VerdictRun>& runs, const VerdictCurves& curves = {});
+
 // Builds the verdict of DIR and writes it into DIR/compare/summary.json under "verdict" (the file
 // created when absent, atomically), with `calibration_consistency` above. Returns the verdict.
 nlohmann::json write_verdict(const std::filesystem::path& dir, const std::vector<std::filesystem::path>& point_dirs,
