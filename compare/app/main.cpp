@@ -19,18 +19,16 @@
 #include "compare/app/cell_calibration_command.hpp"
 #include "compare/app/commands.hpp"
 #include "compare/app/model_calibration.hpp"
+#include "compare/app/result_summary.hpp"
 #include "compare/calibration/calibration.hpp"
-#include "compare/calibration/verdict.hpp"
 #include "compare/case/case_file.hpp"
 #include "compare/io/json_file.hpp"
 #include "compare/io/atomic_file.hpp"
-#include "compare/io/null_warnings.hpp"
 #include "compare/io/output_lock.hpp"
 #include "compare/io/progress.hpp"
 #include "compare/io/provenance.hpp"
 #include "compare/side_by_side.hpp"
 #include "continuum/continuum_run.hpp"
-#include "continuum/rheology_curves.hpp"
 #include "dem/bench.hpp"
 #include "dem/dem_run.hpp"
 
@@ -186,21 +184,7 @@ nlohmann::json run_calibrated_side(const silo::Case& c, const std::filesystem::p
   silo::continuum::validate(calibrated);
   const auto side = run_continuum(calibrated, dir, session.rank, "continuum_calibrated", cal.identity());
   if (session.rank != 0) return {};
-  auto comparison = silo::compare_summaries(dem, side);
-  comparison["rheology"] = cal.summary_note(calibrated);
-  comparison.erase("provenance");  // the summary's own is over it
-  return comparison;
-}
-
-// Why the calibrated comparison's values are null: its nulls under "calibrated.", for the
-// summary's explain_nulls (the reasons compare_summaries gave are for paths without the prefix).
-std::vector<silo::NullReason> calibrated_null_reasons(const nlohmann::json& dem, const nlohmann::json& side) {
-  std::vector<silo::NullReason> reasons = silo::outlet_comparison_null_reasons(dem, side);
-  for (auto& r : silo::comparison_null_reasons("the warnings of dem/summary.json",
-                                               "the warnings of continuum_calibrated/summary.json", true))
-    reasons.push_back(std::move(r));
-  for (auto& r : reasons) r.pattern = "calibrated." + r.pattern;
-  return reasons;
+  return siloapp::calibrated_comparison(dem, side, cal.summary_note(calibrated));
 }
 
 // The DEM's mu(I) fit from DIR/dem/fields.h5 (rank 0), into the case's [rheology] on every rank.
@@ -515,30 +499,12 @@ int main(int argc, char** argv) {
       auto comparison = silo::compare_summaries(dem, continuum);
       comparison["rheology"] = rheology;
       if (by_model) comparison["calibrated"] = calibrated_side;
-      std::vector<silo::NullReason> null_reasons = {{"rheology.calibration.*", "see the warnings of calibration/calibration.json"}};
-      if (by_model) {
-        comparison["calibrated"].erase("warnings");  // explained again below, under their full paths
-        if (!calibration_failed)
-          for (auto& r : calibrated_null_reasons(dem, silo::read_json_file(dir / "continuum_calibrated" / "summary.json")))
-            null_reasons.push_back(std::move(r));
-        null_reasons.push_back({"calibrated.rheology.calibration.*", "see the warnings of the calibration's own file "
-                                                                     "(calibration/MODEL/discharge.json or cells/calibration.json)"});
-      }
       // The verdict over the run's continua (docs/physics.md section 14). Plain --calibrated ran
       // DIR/continuum with the cell-calibrated mu(I): its run is labelled so.
-      try {
-        auto runs = silo::find_verdict_runs(dir, {dir});
-        if (calibrated && !by_model)
-          for (auto& r : runs)
-            if (r.kind == "case") r.label = r.model + " (mu(I) calibrated from the cells, calibration/)";
-        comparison["verdict"] = silo::verdict_json({dir}, runs, silo::continuum::verdict_run_curves);
-        comparison["verdict"]["calibration_consistency"] = silo::calibration_consistency(dir);
-        comparison["verdict"].erase("warnings");  // explained with the summary's nulls
-        for (auto& r : silo::verdict_null_reasons("verdict.")) null_reasons.push_back(std::move(r));
-      } catch (const std::exception& e) {
-        std::cerr << "warning: no verdict: " << e.what() << "\n";
-      }
-      silo::explain_nulls(comparison, null_reasons);
+      siloapp::VerdictLabels labels;
+      if (calibrated && !by_model)
+        labels[{"case", c.rheology.model}] = c.rheology.model + " (mu(I) calibrated from the cells, calibration/)";
+      siloapp::complete_result_summary(dir, comparison, dem, true, labels);
       silo::write_file_atomically(dir / "compare" / "summary.json", comparison.dump(2) + "\n");
       print_warnings(comparison);
       std::cout << "compare: wrote " << (dir / "compare" / "summary.json").string() << "\n";

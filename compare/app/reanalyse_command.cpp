@@ -5,7 +5,7 @@
 // DIR is a result directory or a sweep directory (each point). Per result: dem/ from
 // dem/fields.h5 (its base_stress table); continuum/ and continuum_calibrated/ from
 // solver_fields.h5, the grid their own summaries were computed on; then compare/summary.json from
-// the two summaries (keeping its rheology note). Each summary records what was done under
+// the new summaries as `run` writes it (rewrite_comparison). Each summary records what was done under
 // "analysis"; the DEM's jackknife errors cannot be redone (the replicas are not kept), so y_t0's
 // and sigma_yy(y_t0)'s errors become first-order ones from the fields' stderr
 // (analysis_errors_from_fields). The fields files get the new summary in their attributes and
@@ -13,6 +13,7 @@
 // (add_gammadot_over_mu, from the file's own shear_rate and mu_effective). Every file is rewritten
 // atomically.
 #include "compare/app/commands.hpp"
+#include "compare/app/result_summary.hpp"
 
 #include <cmath>
 #include <iostream>
@@ -139,6 +140,30 @@ void reanalyse_side(const fs::path& dir, const std::string& side, const std::str
             << change(before, s, "sigma_yy_at_y_t_axis") << "\n";
 }
 
+// DIR/compare/summary.json again from the reanalysed summaries, with every part the old one had:
+// the numbers recomputed (the comparison, "calibrated", the verdict), the notes only the run that
+// wrote it knew kept (the rheology notes, the verdict's run labels).
+void rewrite_comparison(const fs::path& dir) {
+  const fs::path cmp = dir / "compare" / "summary.json";
+  const nlohmann::json old = silo::read_json_file(cmp);
+  const nlohmann::json dem = silo::read_json_file(dir / "dem" / "summary.json");
+  nlohmann::json j = silo::compare_summaries(dem, silo::read_json_file(dir / "continuum" / "summary.json"));
+  if (old.contains("rheology")) j["rheology"] = old["rheology"];
+  if (old.contains("calibrated")) {
+    const nlohmann::json& was = old["calibrated"];
+    const fs::path side = dir / "continuum_calibrated" / "summary.json";
+    if (was.contains("failed"))
+      j["calibrated"] = was;  // the calibration could not fit: nothing was solved, it holds notes only
+    else if (fs::exists(side))
+      j["calibrated"] = calibrated_comparison(dem, silo::read_json_file(side), was.value("rheology", nlohmann::json()));
+    else
+      std::cerr << "warning: " << side.string() << " is gone: compare/summary.json loses its \"calibrated\" part\n";
+  }
+  const bool verdict = old.contains("verdict");
+  complete_result_summary(dir, j, dem, verdict, verdict ? verdict_labels_of(old["verdict"]) : VerdictLabels{});
+  silo::write_file_atomically(cmp, j.dump(2) + "\n");
+}
+
 void reanalyse_result(const fs::path& dir) {
   const fs::path case_file = dir / "case.toml";
   if (!fs::exists(case_file))
@@ -154,14 +179,8 @@ void reanalyse_result(const fs::path& dir) {
   for (const char* side : {"continuum", "continuum_calibrated"})
     if (fs::exists(dir / side / "solver_fields.h5") && fs::exists(dir / side / "summary.json"))
       reanalyse_side(dir, side, "solver_fields.h5", c);
-  const fs::path cmp = dir / "compare" / "summary.json";
-  if (dem && fs::exists(cmp) && fs::exists(dir / "continuum" / "summary.json")) {
-    const nlohmann::json old = silo::read_json_file(cmp);
-    nlohmann::json j = silo::compare_summaries(silo::read_json_file(dir / "dem" / "summary.json"),
-                                               silo::read_json_file(dir / "continuum" / "summary.json"));
-    if (old.contains("rheology")) j["rheology"] = old["rheology"];
-    silo::write_file_atomically(cmp, j.dump(2) + "\n");
-  }
+  if (dem && fs::exists(dir / "compare" / "summary.json") && fs::exists(dir / "continuum" / "summary.json"))
+    rewrite_comparison(dir);
 }
 
 }  // namespace

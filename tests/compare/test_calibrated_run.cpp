@@ -1,15 +1,19 @@
 // `run --calibrated --target discharge` and `sweep --calibrated --target discharge` through the
 // program on a tiny silo (W = 16, H = 10, ~160 grains, a DEM of seconds), and `[rheology] from`:
-// a calibration's rheology.toml applied to a case, under the case's own keys, and its errors.
+// a calibration's rheology.toml applied to a case, under the case's own keys, and its errors;
+// `reanalyse` of the calibrated run keeps its calibrated comparison and verdict, recomputed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <set>
 
 #include <nlohmann/json.hpp>
 
 #include "compare/case/case_file.hpp"
+#include "compare/io/null_warnings.hpp"
 #include "tests/compare/run_program.hpp"
 
 namespace fs = std::filesystem;
@@ -113,6 +117,54 @@ TEST(CalibratedRun, DischargeTargetSolvesTheCalibratedContinuumAndComparesIt) {
   // The calibrated continuum is the fitted solve again, so the calibrated m_f is the calibration's.
   EXPECT_NEAR(cal["mass_flow_rate"]["continuum"]["value"].get<double>(),
               discharge["final"]["residuals"][0]["continuum"].get<double>(), 1e-3 * mu_2 + 1e-2);
+
+  // Reanalysed, compare/summary.json keeps its calibrated part and its verdict, recomputed from the
+  // sides' summaries as they are now (here each continuum's m_f changed on disk before) and with
+  // the run's own label of a run (as `run --calibrated` without --target names its case run). In
+  // place: the discharge calibration's file names its point by the directory it was made in.
+  auto edit = [](const fs::path& f, const std::function<void(nlohmann::json&)>& change) {
+    auto j = nlohmann::json::parse(read(f));
+    change(j);
+    std::ofstream(f) << j.dump(2);
+  };
+  edit(out / "continuum" / "summary.json", [](nlohmann::json& s) { s["mass_flow_rate"] = 123.0; });
+  edit(out / "continuum_calibrated" / "summary.json", [](nlohmann::json& s) { s["mass_flow_rate"] = 456.0; });
+  edit(out / "compare" / "summary.json", [](nlohmann::json& s) {
+    for (auto& run : s["verdict"]["runs"])
+      if (run["kind"] == "case") run["label"] = "the run's own label";
+  });
+  const auto re = siloflow("reanalyse '" + out.string() + "'", dir / "reanalyse.log");
+  ASSERT_EQ(re.status, 0) << re.output;
+  const auto re_cmp = nlohmann::json::parse(read(out / "compare" / "summary.json"));
+  EXPECT_DOUBLE_EQ(re_cmp["mass_flow_rate"]["continuum"]["value"].get<double>(), 123.0);
+  ASSERT_TRUE(re_cmp.contains("calibrated")) << "reanalyse dropped the calibrated comparison";
+  EXPECT_DOUBLE_EQ(re_cmp["calibrated"]["mass_flow_rate"]["continuum"]["value"].get<double>(), 456.0);
+  EXPECT_EQ(re_cmp["calibrated"]["rheology"], cal["rheology"]) << "the calibration's note is kept as it was";
+  ASSERT_TRUE(re_cmp.contains("verdict")) << "reanalyse dropped the verdict";
+  const auto re_dem = nlohmann::json::parse(read(out / "dem" / "summary.json"));
+  std::set<std::string> kinds;
+  for (const auto& run : re_cmp["verdict"]["runs"]) {
+    const std::string kind = run["kind"];
+    kinds.insert(kind);
+    if (kind != "case" && kind != "sweep_calibrated") continue;
+    const auto solved = nlohmann::json::parse(
+        read(out / (kind == "case" ? "continuum" : "continuum_calibrated") / "summary.json"));
+    for (const char* q : {"mass_flow_rate", "y_t_axis", "sigma_yy_at_y_t_axis"}) {
+      EXPECT_EQ(run["points"][0][q]["continuum"]["value"], solved[q]) << kind << " " << q;
+      EXPECT_EQ(run["points"][0][q]["dem"]["value"], re_dem[q]) << kind << " " << q;
+    }
+  }
+  EXPECT_EQ(kinds, (std::set<std::string>{"case", "sweep_calibrated", "discharge"}));
+  ASSERT_EQ(re_cmp["verdict"]["runs"].size(), 3u);
+  EXPECT_TRUE(re_cmp["verdict"]["runs"][2]["points"][0]["mass_flow_rate"]["continuum"]["value"].is_number());
+  EXPECT_EQ(re_cmp["verdict"]["runs"][2]["points"][0]["mass_flow_rate"]["continuum"],
+            cmp["verdict"]["runs"][2]["points"][0]["mass_flow_rate"]["continuum"])
+      << "the calibration's own solve, which reanalyse leaves as it was";
+  EXPECT_EQ(re_cmp["verdict"]["runs"][0]["label"], "the run's own label");
+  const auto& ranking = re_cmp["verdict"]["ranking"];
+  EXPECT_NE(std::find(ranking.begin(), ranking.end(), "the run's own label"), ranking.end()) << ranking.dump();
+  EXPECT_TRUE(re_cmp["verdict"]["calibration_consistency"].is_array());
+  EXPECT_EQ(re_cmp["warnings"].dump().find(silo::kUnexplainedNull), std::string::npos) << re_cmp["warnings"].dump();
 
   // A case naming the calibration runs with its parameters.
   std::ofstream(dir / "from.toml") << kTinyCase << "[rheology]\nfrom = \"out/calibration/mu_of_I\"\n";
