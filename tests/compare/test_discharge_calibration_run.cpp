@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/compare/run_program.hpp"
+#include "tests/compare/synthetic_discharge.hpp"
 
 namespace fs = std::filesystem;
 using silo::testing::read;
@@ -22,38 +23,10 @@ namespace {
 const fs::path kRoot = fs::temp_directory_path() / "siloflow_discharge_run_test";
 
 // A sweep-like directory: points/P<D>/ with case.toml and a dem/summary.json holding the
-// continuum's own observables with 1 % standard errors.
+// continuum's own observables with 1 % standard errors (synthetic_discharge.hpp).
 fs::path make_synthetic(const std::string& name, const std::string& model, const std::string& truth_key,
                         double truth, const std::vector<int>& orifices, const std::string& extra_toml = "") {
-  const fs::path dir = kRoot / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  {
-    std::ofstream(dir / "base.toml") << "[silo]\nwidth = 16.0\norifice = 6.0\nfill_height = 10.0\n"
-                                     << "[continuum]\ncell_size = 0.5\n[rheology]\nmodel = \"" << model << "\"\n"
-                                     << extra_toml;
-  }
-  nlohmann::json sweep = {{"points", nlohmann::json::array()}};
-  for (int D : orifices) {
-    const std::string point_name = std::string("P").append(std::to_string(D));  // (g++ 12 -Wrestrict on "P" + s)
-    const fs::path p = dir / "points" / point_name;
-    const auto r = siloflow("continuum '" + (dir / "base.toml").string() + "' --set silo.orifice=" + std::to_string(D) +
-                                " --set " + truth_key + "=" + std::to_string(truth) + " --out '" + p.string() + "'",
-                            dir / ("make_" + point_name + ".log"));
-    EXPECT_EQ(r.status, 0) << r.output;
-    const auto s = nlohmann::json::parse(read(p / "continuum" / "summary.json"));
-    nlohmann::json dem;
-    for (const char* k : {"mass_flow_rate", "sigma_yy_base_mean", "sigma_yy_at_y_t_axis", "y_t_axis"}) {
-      dem[k] = s[k];
-      dem[std::string(k) + "_stderr"] = s[k].is_number() ? nlohmann::json(0.01 * std::abs(s[k].get<double>())) : nlohmann::json();
-    }
-    dem["phi_bulk"] = s["bulk_density"];
-    fs::create_directories(p / "dem");
-    std::ofstream(p / "dem" / "summary.json") << dem.dump();
-    sweep["points"].push_back({{"dir", "points/" + point_name}});
-  }
-  std::ofstream(dir / "sweep.json") << sweep.dump();
-  return dir;
+  return silo::testing::make_synthetic_discharge(kRoot / name, model, truth_key, truth, orifices, extra_toml);
 }
 
 void round_trip(const std::string& model, const std::string& key, double truth, double start) {
