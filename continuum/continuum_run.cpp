@@ -124,8 +124,9 @@ void validate(const Case& c) {
 namespace {
 
 // One solve of a validated case at its cell size, from `initial` (a steady state on another grid)
-// when given; the solver's own state into *state when asked.
-ContinuumResult run_one(const Case& c, std::ostream& progress, std::shared_ptr<const SolverOutput> initial = nullptr,
+// when given; the solver's own state into *state when asked. `stop` as in run.
+ContinuumResult run_one(const Case& c, std::ostream& progress, const std::atomic<bool>* stop,
+                        std::shared_ptr<const SolverOutput> initial = nullptr,
                         std::shared_ptr<const SolverOutput>* state = nullptr) {
   SolverConfig cfg;
   cfg.h = c.continuum.cell_size;
@@ -153,6 +154,7 @@ ContinuumResult run_one(const Case& c, std::ostream& progress, std::shared_ptr<c
   // transient solver keeps PETSc's domain decomposition.
   if (c.continuum.solver == "steady") cfg.self_comm = true;
   cfg.initial = std::move(initial);
+  cfg.stop = stop;
 
   std::vector<std::pair<std::string, std::string>> opts(c.petsc_options.begin(), c.petsc_options.end());
   const auto inserted = insert_petsc_options(opts);
@@ -274,9 +276,10 @@ void explain_grid_error_nulls(ContinuumResult& res, const std::string& unavailab
   explain_nulls(res.summary, r);
 }
 
-ContinuumResult run_from(const Case& c, std::ostream& progress, const SolverState& initial, SolverState* state) {
+ContinuumResult run_from(const Case& c, std::ostream& progress, const SolverState& initial, SolverState* state,
+                         const std::atomic<bool>* stop) {
   validate(c);
-  ContinuumResult res = run_one(c, progress, c.continuum.solver == "steady" ? initial : nullptr, state);
+  ContinuumResult res = run_one(c, progress, stop, c.continuum.solver == "steady" ? initial : nullptr, state);
   const std::string why = "a solve started from a previous solution (run_from: a calibration's search)";
   res.summary["grid_error"] = grid_error_unavailable(why);
   res.summary["grid_error"]["fine_solve_started_from"] =
@@ -285,10 +288,10 @@ ContinuumResult run_from(const Case& c, std::ostream& progress, const SolverStat
   return res;
 }
 
-ContinuumResult run(const Case& c, std::ostream& progress, SolverState* state) {
+ContinuumResult run(const Case& c, std::ostream& progress, SolverState* state, const std::atomic<bool>* stop) {
   validate(c);
   if (!c.continuum.grid_error) {
-    ContinuumResult res = run_one(c, progress, nullptr, state);
+    ContinuumResult res = run_one(c, progress, stop, nullptr, state);
     res.summary["grid_error"] = grid_error_unavailable("continuum.grid_error = false");
     res.summary["grid_error"]["fine_solve_started_from"] = "rest";
     explain_grid_error_nulls(res, "continuum.grid_error = false");
@@ -307,7 +310,7 @@ ContinuumResult run(const Case& c, std::ostream& progress, SolverState* state) {
       progress << "continuum: a starting state at cell size " << sc->continuum.cell_size << " with orifice "
                << sc->silo.orifice << " (the nearest that grid allows)\n";
       SolverState coarse_state;
-      const ContinuumResult rs = run_one(*sc, progress, nullptr, &coarse_state);
+      const ContinuumResult rs = run_one(*sc, progress, stop, nullptr, &coarse_state);
       if (rs.summary.at("converged").get<bool>()) {
         start = coarse_state;
         std::ostringstream t;
@@ -316,7 +319,7 @@ ContinuumResult run(const Case& c, std::ostream& progress, SolverState* state) {
         started_from = t.str();
       }
     }
-    ContinuumResult res = run_one(c, progress, start, state);
+    ContinuumResult res = run_one(c, progress, stop, start, state);
     res.summary["grid_error"] = grid_error_unavailable(obstacle);
     res.summary["grid_error"]["fine_solve_started_from"] = started_from;
     explain_grid_error_nulls(res, obstacle);
@@ -328,9 +331,9 @@ ContinuumResult run(const Case& c, std::ostream& progress, SolverState* state) {
   progress << "continuum: the case at cell size " << coarse.continuum.cell_size
            << " first, for the discretisation error (continuum.grid_error) and as the starting state\n";
   std::shared_ptr<const SolverOutput> coarse_state;
-  const ContinuumResult r2 = run_one(coarse, progress, nullptr, &coarse_state);
+  const ContinuumResult r2 = run_one(coarse, progress, stop, nullptr, &coarse_state);
   const bool sequence = c.continuum.solver == "steady" && r2.summary.at("converged").get<bool>();
-  ContinuumResult res = run_one(c, progress, sequence ? coarse_state : nullptr, state);
+  ContinuumResult res = run_one(c, progress, stop, sequence ? coarse_state : nullptr, state);
   res.summary["grid_error"] = grid_error_from(res.summary, r2.summary);
   res.summary["grid_error"]["fine_solve_started_from"] = sequence ? "the coarse-grid solution" : "rest";
   explain_grid_error_nulls(res, "");

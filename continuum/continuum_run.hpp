@@ -3,6 +3,7 @@
 // docs/continuum-numerics.md; the CLI (`siloflow continuum CASE`) calls validate, run, write_outputs.
 #pragma once
 
+#include <atomic>
 #include <filesystem>
 #include <iosfwd>
 #include <memory>
@@ -55,14 +56,18 @@ struct ContinuumResult {
 // PETSC_COMM_WORLD; every rank returns the same result. Progress lines go to `progress` on rank 0.
 // Case::petsc_options go into the PETSc options database unless the command line set them.
 // With `state`, the case-grid solve's final state is returned there (for run_from).
-ContinuumResult run(const Case& c, std::ostream& progress, SolverState* state = nullptr);
+// With `stop` (siloflow's SIGINT/SIGTERM flag), a solve polls it before every iteration or time
+// step and ends with silo::Interrupted (compare/io/interrupted.hpp) once it is set on any rank of
+// the solver's communicator; nothing is returned then, so nothing of the stopped solve is written.
+ContinuumResult run(const Case& c, std::ostream& progress, SolverState* state = nullptr,
+                    const std::atomic<bool>* stop = nullptr);
 
 // One solve at the case's cell size started from `initial` (the steady solver; the transient one
 // starts from rest), no 2h solve: summary["grid_error"] says so. For many solves of one silo with
 // nearby parameters (a calibration), where the previous solution is a far better start than a
 // coarse grid. `state` as in run.
 ContinuumResult run_from(const Case& c, std::ostream& progress, const SolverState& initial,
-                         SolverState* state = nullptr);
+                         SolverState* state = nullptr, const std::atomic<bool>* stop = nullptr);
 
 // Writes (rank 0 only, each file atomically) out_dir/continuum/summary.json,
 // out_dir/continuum/fields.h5 + fields.xmf (resampled onto the coarse-graining grid: cells of side

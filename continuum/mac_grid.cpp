@@ -3,8 +3,11 @@
 
 #include <algorithm>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 #include <string>
+
+#include "compare/io/interrupted.hpp"
 
 namespace silo::continuum::mac {
 
@@ -590,6 +593,29 @@ PetscErrorCode gather(MacGrid& c, SolverOutput& o) {
 void check(PetscErrorCode ierr, const char* what) {
   if (ierr) throw std::runtime_error(std::string("continuum solver: PETSc/SUNDIALS error in ") + what +
                                      " (code " + std::to_string(static_cast<int>(ierr)) + ")");
+}
+
+namespace {
+PetscErrorCode any_rank_stopped(const MacGrid& c, bool& stopped) {
+  PetscFunctionBeginUser;
+  int local = silo::stop_requested(c.cfg.stop) ? 1 : 0, any = local, size = 1;
+  PetscCallMPI(MPI_Comm_size(c.comm, &size));
+  if (size > 1) PetscCallMPI(MPI_Allreduce(&local, &any, 1, MPI_INT, MPI_MAX, c.comm));
+  stopped = any != 0;
+  PetscFunctionReturn(0);
+}
+}  // namespace
+
+void throw_if_stopped(const MacGrid& c, const std::string& where) {
+  if (!c.cfg.stop) return;
+  bool stopped = false;
+  check(any_rank_stopped(c, stopped), "any_rank_stopped");
+  if (stopped) {
+    std::ostringstream what;
+    what << "the continuum solve (" << c.cfg.nx << " x " << c.cfg.ny << " cells of size " << c.cfg.h
+         << ") was stopped at " << where;
+    throw silo::Interrupted(what.str());
+  }
 }
 
 double history_at(const std::vector<std::pair<double, double>>& hist, double t) {

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -160,6 +161,11 @@ PetscErrorCode diagnostics(MacGrid& c, Diag& d);
 PetscErrorCode gather(MacGrid& c, SolverOutput& o);
 
 void check(PetscErrorCode ierr, const char* what);
+// Throws silo::Interrupted("the continuum solve ... was stopped at WHERE") when cfg.stop is set on
+// any rank of c.comm (one MPI_Allreduce when c.comm has several ranks; nothing when cfg.stop is
+// null, the same on every rank). Call where no PETSc array is held (the solver's guards then
+// destroy its objects as the exception leaves).
+void throw_if_stopped(const MacGrid& c, const std::string& where);
 double history_at(const std::vector<std::pair<double, double>>& hist, double t);
 
 }  // namespace silo::continuum::mac

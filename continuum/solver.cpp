@@ -411,6 +411,11 @@ SolverOutput solve(const SolverConfig& cfg, std::ostream& progress) {
     KSP kv;
     check(SNESGetKSP(c.snes, &kv), "SNESGetKSP");
     while (t < cfg.t_max * (1 - 1e-12) && o.steps < cfg.max_steps) {
+      if (cfg.stop) {  // a stop request ends the solve between steps (silo::Interrupted; the guard destroys)
+        std::ostringstream where;
+        where << "time step " << o.steps + 1 << " (t = " << t << ")";
+        throw_if_stopped(c, where.str());
+      }
       const double dt_cfl = d.umax > 0 ? cfg.cfl * cfg.h / d.umax : cfg.dt_max;
       dt = std::min({cfg.dt_max, dt_cfl, dt > 0 ? 1.2 * dt : cfg.dt_max, cfg.t_max - t});
       check(VecCopy(c.U, c.Uold), "VecCopy");

@@ -4,6 +4,7 @@
 // The silo driver (continuum_run.cpp) and the verification tests configure it through SolverConfig.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <iosfwd>
 #include <memory>
@@ -49,6 +50,11 @@ struct SolverConfig {
   // A steady state of the same silo on another grid (the coarse grid of continuum.grid_error) to
   // start from, interpolated bilinearly onto this grid; null: start from rest (steady solver only).
   std::shared_ptr<const struct SolverOutput> initial;
+  // A stop request (siloflow's SIGINT/SIGTERM flag): polled before every steady iteration and
+  // every time step, collectively over the solver's communicator (every rank stops at the same
+  // iteration, none is left waiting in a collective); the solve then ends with silo::Interrupted
+  // (compare/io/interrupted.hpp), its PETSc objects destroyed, nothing returned. Null: never stops.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // Everything gathered onto every rank. Cell arrays: index j * nx + i. Faces: u_faces[j * nux + i]
@@ -80,7 +86,8 @@ struct SolverOutput {
 };
 
 // Runs from rest (hydrostatic pressure) to a steady state or t_max. PETSc must be initialised.
-// Collective on PETSC_COMM_WORLD. Throws std::runtime_error on a PETSc or SUNDIALS failure.
+// Collective on PETSC_COMM_WORLD. Throws std::runtime_error on a PETSc or SUNDIALS failure and
+// silo::Interrupted when config.stop is set.
 SolverOutput solve(const SolverConfig& config, std::ostream& progress);
 
 // Inserts option -> value into the PETSc options database unless the name is already set (so the

@@ -755,6 +755,9 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
     Residual res;
     bool newton = false;  // the tangent is on (Settings::newton and du/u below newton_switch)
     for (int k = 1; k <= cfg.max_picard_iterations; ++k) {
+      // A stop request ends the solve here, between iterations: no PETSc array is held, the
+      // guards destroy the objects, and the caller gets silo::Interrupted instead of an output.
+      throw_if_stopped(c, "steady iteration " + std::to_string(k));
       auto tick = std::chrono::steady_clock::now();
       auto lap = [&tick]() {
         const auto now = std::chrono::steady_clock::now();

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "compare/case/case.hpp"
+#include "compare/io/interrupted.hpp"
 #include "compare/io/progress.hpp"
 #include "dem/coarse_graining.hpp"
 #include "dem/silo_system.hpp"
@@ -58,9 +59,11 @@ struct RunControl {
   double stop_at_time = std::numeric_limits<double>::infinity();
 };
 
-class Interrupted : public std::runtime_error {
+// The run was stopped and its checkpoint written (continue with --resume). A silo::Interrupted
+// (compare/io/interrupted.hpp), so that a command catching any stop catches this one too.
+class Interrupted : public silo::Interrupted {
  public:
-  using std::runtime_error::runtime_error;
+  using silo::Interrupted::Interrupted;
 };
 
 RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progress,

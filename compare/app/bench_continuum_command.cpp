@@ -22,6 +22,7 @@
 #include "compare/app/commands.hpp"
 #include "compare/case/case_file.hpp"
 #include "compare/io/atomic_file.hpp"
+#include "compare/io/interrupted.hpp"
 #include "continuum/continuum_run.hpp"
 
 namespace siloapp {
@@ -114,7 +115,13 @@ int cmd_bench_continuum(const BenchContinuumArgs& args) {
                       std::string("continuum.grid_error=") + (r.sequenced ? "true" : "false")});
     std::ostringstream progress;
     const auto t0 = std::chrono::steady_clock::now();
-    const auto res = silo::continuum::run(c, progress);
+    silo::continuum::ContinuumResult res;
+    try {
+      res = silo::continuum::run(c, progress, nullptr, args.stop);
+    } catch (const silo::Interrupted& e) {
+      throw silo::Interrupted(std::string(e.what()) + " (bench run " + r.name + "); the runs finished before it are in " +
+                              (dir / "bench_continuum.json").string() + " (written after every run)");
+    }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const auto& s = res.summary;
     nlohmann::json j;

@@ -26,6 +26,7 @@
 #include "compare/calibration/verdict.hpp"
 #include "compare/case/case_file.hpp"
 #include "compare/io/atomic_file.hpp"
+#include "compare/io/interrupted.hpp"
 #include "compare/io/json_file.hpp"
 #include "continuum/continuum_run.hpp"
 #include "continuum/rheology_curves.hpp"
@@ -61,9 +62,16 @@ class ContinuumBatchSolver {
     // iteration limit for nothing (measured: a Janssen trial at mu_s 0.05 spent 600 iterations on
     // its first point, then solved the other six).
     std::string first_failure;
+    // A stop request (SIGINT/SIGTERM) is no failure: the solve in progress ends with
+    // silo::Interrupted, which is kept here until every rank has reached the reductions below
+    // (under mpirun the ranks stop at different solves; one leaving early would leave the others
+    // waiting in MPI_Allreduce forever), then thrown on every rank. The solves finished before it
+    // are in the cache; the same command makes only the others.
+    std::string interrupted;
     for (std::size_t k = 0; k < reqs.size(); ++k) {
       const auto& q = reqs[k];
       if (static_cast<int>(q.point % static_cast<std::size_t>(s_.size)) != s_.rank) continue;
+      if (!interrupted.empty()) break;
       double* b = &buf[k * stride];
       if (!first_failure.empty()) {
         const std::string skipped = "not solved: an earlier solve of this batch failed (" + first_failure + ")";
@@ -76,8 +84,8 @@ class ContinuumBatchSolver {
         const auto it = base.find(q.point);
         log_ << "== " << q.key << " point " << q.point << " cell size " << q.c.continuum.cell_size << "\n";
         const silo::continuum::ContinuumResult res =
-            q.c.continuum.grid_error || it == base.end() ? silo::continuum::run(q.c, log_, &state)
-                                                         : silo::continuum::run_from(q.c, log_, it->second, &state);
+            q.c.continuum.grid_error || it == base.end() ? silo::continuum::run(q.c, log_, &state, s_.stop)
+                                                         : silo::continuum::run_from(q.c, log_, it->second, &state, s_.stop);
         const auto& sm = res.summary;
         const bool converged = sm.value("converged", false);
         b[0] = converged ? 1 : 0;
@@ -93,6 +101,11 @@ class ContinuumBatchSolver {
         if (converged && per_point[q.point] == 1) warm_[q.point] = state;
         if (converged && it == base.end()) base[q.point] = state;
         if (!converged) failure = "did not converge (see " + log_path() + ")";
+      } catch (const silo::Interrupted& e) {
+        interrupted = e.what();
+        log_ << "interrupted: " << interrupted << "\n";
+        log_.flush();
+        break;  // not a result: nothing recorded, nothing cached
       } catch (const std::exception& e) {
         failure = e.what();
       }
@@ -101,11 +114,18 @@ class ContinuumBatchSolver {
       log_.flush();
       if (solved) solved(k, solution(buf, msg, k));  // cached now: an interruption keeps it
     }
+    int stopped = interrupted.empty() ? 0 : 1;
     if (s_.mpi) {
       // Each entry is filled by exactly one rank and zero elsewhere: a sum (and a max over the
       // bytes of the text) gathers them. NaN + 0 stays NaN.
       MPI_Allreduce(MPI_IN_PLACE, buf.data(), static_cast<int>(buf.size()), MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
       MPI_Allreduce(MPI_IN_PLACE, msg.data(), static_cast<int>(msg.size()), MPI_CHAR, MPI_MAX, MPI_COMM_WORLD);
+      MPI_Allreduce(MPI_IN_PLACE, &stopped, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    }
+    if (stopped) {
+      const std::string cache = (log_dir_ / "solves").string();
+      throw silo::Interrupted((interrupted.empty() ? "another MPI rank was stopped" : interrupted) +
+                              "; the finished solves are cached in " + cache);
     }
     std::vector<silo::PointSolution> out(reqs.size());
     for (std::size_t k = 0; k < reqs.size(); ++k) out[k] = solution(buf, msg, k);
@@ -195,10 +215,14 @@ std::vector<fs::path> discharge_point_dirs(const fs::path& dir) {
 int cmd_calibrate_discharge(const DischargeArgs& a, const Session& s) {
   std::unique_ptr<silo::OutputLock> lock;
   std::optional<silo::continuum::PetscSession> petsc;
-  return calibrate_discharge_in(a, s, [&] {
-           lock = lock_output_dir(a.dir, s);
-           petsc.emplace(s.petsc_argc, s.petsc_argv);
-         }).status;
+  try {
+    return calibrate_discharge_in(a, s, [&] {
+             lock = lock_output_dir(a.dir, s);
+             petsc.emplace(s.petsc_argc, s.petsc_argv);
+           }).status;
+  } catch (const silo::Interrupted& e) {
+    throw silo::Interrupted(std::string(e.what()) + "; the same command resumes");
+  }
 }
 
 DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s,

@@ -137,6 +137,7 @@ struct BenchContinuumArgs {
   std::vector<std::string> only;    // run names; empty: all
   std::string out;                  // default out/bench
   bool no_transient = false;
+  const std::atomic<bool>* stop = nullptr;  // SIGINT/SIGTERM: the run in progress ends (silo::Interrupted)
 };
 CLI::App* add_bench_continuum_command(CLI::App& app, BenchContinuumArgs& args);
 int cmd_bench_continuum(const BenchContinuumArgs& args);

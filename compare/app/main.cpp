@@ -1,6 +1,7 @@
 // siloflow: DEM and continuum (mu(I), compressible mu(I)-Phi(I), nonlocal fluidity) silo discharge, side by side.
 // Exit codes: 0 success, 2 invalid input (case file, --set, command line), 1 runtime failure,
-// 130 interrupted (the DEM runs were checkpointed; continue with --resume).
+// 130 interrupted by SIGINT/SIGTERM (the DEM runs were checkpointed: continue with --resume; a
+// continuum solve stops between iterations and writes nothing; one line says what is kept).
 #include <CLI/CLI.hpp>
 #include <mpi.h>
 
@@ -24,6 +25,7 @@
 #include "compare/case/case_file.hpp"
 #include "compare/io/json_file.hpp"
 #include "compare/io/atomic_file.hpp"
+#include "compare/io/interrupted.hpp"
 #include "compare/io/output_lock.hpp"
 #include "compare/io/progress.hpp"
 #include "compare/io/provenance.hpp"
@@ -38,7 +40,15 @@ constexpr int kInvalidInput = 2;
 constexpr int kInterrupted = 130;
 
 std::atomic<bool> g_stop{false};
-extern "C" void request_stop(int) { g_stop.store(true); }
+static_assert(std::atomic<bool>::is_always_lock_free, "the stop flag is set in a signal handler");
+// The first SIGINT/SIGTERM asks the long loops to stop (the DEM checkpoints, a continuum solve
+// ends at its next iteration) and puts the default action back: a second one (Ctrl-C pressed
+// again while a checkpoint or a factorisation is under way) ends the process at once, as if
+// siloflow had no handler. std::signal is async-signal-safe from a handler for its own signal.
+extern "C" void request_stop(int sig) {
+  g_stop.store(true);
+  std::signal(sig, SIG_DFL);
+}
 
 // MPI is started only under a launcher (mpirun sets these), so plain runs need no MPI runtime.
 bool launched_by_mpi() {
@@ -138,7 +148,13 @@ nlohmann::json run_dem(const silo::Case& c, const std::filesystem::path& dir, co
 // in its summary's rheology. DIR/case.toml is the case's own, written with the plain side only.
 nlohmann::json run_continuum(const silo::Case& c, const std::filesystem::path& dir, int rank,
                              const std::string& side = "continuum", const nlohmann::json& calibration = {}) {
-  auto result = silo::continuum::run(c, std::cerr);
+  silo::continuum::ContinuumResult result;
+  try {
+    result = silo::continuum::run(c, std::cerr, nullptr, &g_stop);
+  } catch (const silo::Interrupted& e) {  // before write_outputs: DIR/SIDE holds what it held
+    throw silo::Interrupted(std::string(e.what()) + "; nothing was written to " + (dir / side).string() +
+                            " (a solve writes its outputs once it is finished)");
+  }
   if (!calibration.is_null()) result.summary["rheology"]["calibration"] = calibration;
   silo::continuum::write_outputs(result, c, dir, side);
   if (rank != 0) return {};
@@ -200,6 +216,13 @@ nlohmann::json apply_calibration(silo::Case& c, const std::filesystem::path& dir
   return {{"source", "calibrated from " + (dir / "dem" / "fields.h5").string() + " (calibration/)"},
           {"mu_s", cal.mu_s}, {"mu_2", cal.mu_2}, {"I0", cal.I0}, {"calibration", cal.note},
           {"case_rheology", replaced}};
+}
+
+// Whether `here` holds on any rank (collective under MPI).
+bool any_rank(bool here, const MpiSession& mpi) {
+  int v = here ? 1 : 0;
+  if (mpi.active && mpi.size > 1) MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  return v != 0;
 }
 
 int cmd_check(const CaseArgs& a) {
@@ -473,7 +496,11 @@ int main(int argc, char** argv) {
       const silo::Case c = load_validated(cont_args, true);
       lock_dir(out_dir(cont_args, c));
       silo::continuum::PetscSession petsc(&petsc_argc, &petsc_argv_ptr);
-      run_continuum(c, out_dir(cont_args, c), mpi.rank);
+      try {
+        run_continuum(c, out_dir(cont_args, c), mpi.rank);
+      } catch (const silo::Interrupted& e) {
+        throw silo::Interrupted(std::string(e.what()) + "; the same command solves it again");
+      }
       return 0;
     }
     if (*run_cmd) {
@@ -489,10 +516,22 @@ int main(int argc, char** argv) {
       const bool by_model = calibrated && !run_choice.legacy();
       if (calibrated && !by_model) rheology = apply_calibration(c, dir, mpi, run_calibration);
       nlohmann::json continuum, calibrated_side;
-      {
+      try {
         silo::continuum::PetscSession petsc(&petsc_argc, &petsc_argv_ptr);
-        continuum = run_continuum(c, dir, mpi.rank);
+        // The steady solver runs whole on each rank and stops there alone: the ranks agree before
+        // the calibration's collectives, so that a rank stopped by itself leaves none waiting.
+        std::string stopped;
+        try {
+          continuum = run_continuum(c, dir, mpi.rank);
+        } catch (const silo::Interrupted& e) {
+          stopped = e.what();
+        }
+        if (any_rank(!stopped.empty(), mpi))
+          throw silo::Interrupted(stopped.empty() ? "another MPI rank was stopped" : stopped);
         if (by_model) calibrated_side = run_calibrated_side(c, dir, dem, run_choice, run_calibration, session);
+      } catch (const silo::Interrupted& e) {  // the DEM is finished; the run stopped after it
+        throw silo::Interrupted(std::string(e.what()) + "; the finished DEM in " + (dir / "dem").string() +
+                                " is kept and compare/ was not written (the same command runs the DEM again)");
       }
       const bool calibration_failed = calibrated_side.contains("failed");
       if (mpi.rank != 0) return calibration_failed ? 1 : 0;
@@ -513,6 +552,7 @@ int main(int argc, char** argv) {
       return report == 0 && !calibration_failed ? 0 : 1;
     }
     if (*bench_continuum_cmd) {
+      bench_continuum_args.stop = &g_stop;
       silo::continuum::PetscSession petsc(&petsc_argc, &petsc_argv_ptr);
       return siloapp::cmd_bench_continuum(bench_continuum_args);
     }
@@ -537,6 +577,9 @@ int main(int argc, char** argv) {
   } catch (const silo::dem::Interrupted& e) {
     std::cerr << "interrupted: " << e.what() << "\ncontinue with the same command"
               << (*sweep_cmd ? "" : " and --resume") << "\n";
+    return kInterrupted;
+  } catch (const silo::Interrupted& e) {  // a continuum solve: the message says what is kept
+    if (mpi.rank == 0) std::cerr << "interrupted: " << e.what() << "\n";
     return kInterrupted;
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";

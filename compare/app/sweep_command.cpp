@@ -191,10 +191,10 @@ void run_dem_task(const silo::SweepSpec& spec, const silo::SweepRunTask& t, cons
   log.line(what + " done in " + silo::format_duration(sec) + on_rank(s));
 }
 
-void run_point_continuum(const silo::SweepPoint& p, const fs::path& dir, Log& log) {
+void run_point_continuum(const silo::SweepPoint& p, const fs::path& dir, Log& log, const std::atomic<bool>* stop) {
   log.line(label(p) + ": continuum started");
   std::ostringstream progress;  // the solver's progress lines would interleave with the DEM's
-  const auto result = silo::continuum::run(p.c, progress);
+  const auto result = silo::continuum::run(p.c, progress, nullptr, stop);  // silo::Interrupted: nothing written
   silo::continuum::write_outputs(result, p.c, dir);
   log.line(label(p) + ": continuum done, m_f " + value(result.summary, "mass_flow_rate") +
            steadiness(result.summary));
@@ -262,7 +262,7 @@ void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Sw
       for (std::size_t k : cont_pending) {
         if (failed() || (s.stop && s.stop->load())) break;
         const auto& p = spec.points[k];
-        run_point_continuum(p, sweep_dir / p.dir, log);
+        run_point_continuum(p, sweep_dir / p.dir, log, s.stop);
       }
     } catch (...) {
       fail(std::current_exception());
@@ -270,8 +270,17 @@ void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Sw
   }
   dem_worker();
   for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
-  if (s.stop && s.stop->load())
+  bool stopped = s.stop && s.stop->load();
+  if (failure) {
+    try {
+      std::rethrow_exception(failure);
+    } catch (const silo::dem::Interrupted&) {
+      throw;
+    } catch (const silo::Interrupted&) {  // a continuum solve stopped (it wrote nothing): the sweep's stop
+      stopped = true;
+    }
+  }
+  if (stopped)
     throw silo::dem::Interrupted("sweep stopped; the finished points and DEM runs are kept and the DEM runs "
                                  "in progress were checkpointed");
 }
@@ -319,8 +328,8 @@ std::string calibration_source(std::size_t points) {
 // calibration of the pooled fields; or its discharge calibration, collective), then this rank's
 // points solved with its parameters into POINT/continuum_calibrated/, one after another (PETSc is
 // not thread-safe). Returns the calibration for the summaries; throws when it cannot fit.
-AppliedCalibration run_calibrated_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Session& s,
-                                         const SweepArgs& a, const CalibrationChoice& choice) {
+AppliedCalibration calibrated_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Session& s,
+                                     const SweepArgs& a, const CalibrationChoice& choice) {
   std::vector<fs::path> dirs;
   for (const auto& p : spec.points) dirs.push_back(sweep_dir / p.dir);
   const AppliedCalibration cal =
@@ -341,7 +350,7 @@ AppliedCalibration run_calibrated_points(const silo::SweepSpec& spec, const fs::
     silo::continuum::validate(c);
     log.line(label(p) + ": calibrated continuum started");
     std::ostringstream progress;
-    auto result = silo::continuum::run(c, progress);
+    auto result = silo::continuum::run(c, progress, nullptr, s.stop);
     // The model and all its parameters as run, with the calibration's source and identity over them.
     result.summary["rheology"].update(rheology_note(c, cal.source));
     result.summary["rheology"]["calibration"] = cal.identity();
@@ -351,6 +360,18 @@ AppliedCalibration run_calibrated_points(const silo::SweepSpec& spec, const fs::
     log.warnings(label(p) + " calibrated continuum", result.summary);
   }
   return cal;
+}
+
+// calibrated_points, a continuum solve's stop (the calibration's or a point's) said as the sweep's.
+AppliedCalibration run_calibrated_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Session& s,
+                                         const SweepArgs& a, const CalibrationChoice& choice) {
+  try {
+    return calibrated_points(spec, sweep_dir, s, a, choice);
+  } catch (const silo::dem::Interrupted&) {
+    throw;
+  } catch (const silo::Interrupted& e) {
+    throw silo::dem::Interrupted(std::string(e.what()) + "; sweep stopped; the finished calibrated points are kept");
+  }
 }
 
 // Every rank reaches the reduction, also after a failure, so no rank waits forever. Rethrows this

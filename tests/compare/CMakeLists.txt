@@ -58,3 +58,8 @@ siloflow_add_test(test_compare_sweep_mpi SOURCES test_sweep_mpi.cpp LABELS mpi
                   LIBS silo::compare TIMEOUT 300)
 target_compile_definitions(test_compare_sweep_mpi PRIVATE SILOFLOW_MPIEXEC="${MPIEXEC_EXECUTABLE}")
 add_dependencies(test_compare_sweep_mpi siloflow)
+# SIGTERM to `siloflow continuum` and `calibrate --target discharge` on a tiny silo: exit 130, the
+# message, nothing written, and the calibration resumed from its cached solves.
+siloflow_add_test(test_compare_continuum_stop SOURCES test_continuum_stop.cpp LABELS case
+                  LIBS silo::compare TIMEOUT 120)
+add_dependencies(test_compare_continuum_stop siloflow)

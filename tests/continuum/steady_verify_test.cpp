@@ -4,18 +4,22 @@
 //  * plane Poiseuille with constant viscosity: observed order of the velocity error;
 //  * the Bagnold mu(I) profile on an inclined plane: observed order;
 //  * the smoke silo (W = 20, D = 8, H = 15, h = 1) through continuum::run with solver "steady";
-//  * steady and transient solvers reach the same discrete steady state on that silo.
+//  * steady and transient solvers reach the same discrete steady state on that silo;
+//  * a stop request (SolverConfig::stop) ends both with silo::Interrupted, leaving nothing behind.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
+#include <petscsys.h>
 
 #include "compare/case/case_file.hpp"
+#include "compare/io/interrupted.hpp"
 #include "continuum/continuum_run.hpp"
 #include "continuum/solver.hpp"
 #include "continuum/steady_solver.hpp"
@@ -226,4 +230,37 @@ TEST(SteadyVerify, SameDiscreteSteadyStateAsTransient) {
   EXPECT_LT(du / umax, tol);
   EXPECT_LT(dq, tol);
   EXPECT_LT(dp / pmax, tol);
+}
+
+// A stop request (SolverConfig::stop, siloflow's SIGINT/SIGTERM flag) ends either solver with
+// silo::Interrupted at its first iteration or step, leaves none of its default PETSc options in the
+// database, and the same configuration then solves as before.
+TEST(SteadyVerify, AStopEndsBothSolversWithInterruptedAndLeavesNothingBehind) {
+  const silo::Case k = sv::smoke_silo("smoke");
+  sc::SolverConfig cfg = smoke_config(k);
+  std::atomic<bool> stop{true};
+  cfg.stop = &stop;
+  std::ostringstream log;
+  try {
+    (void)sc::solve_steady(cfg, log);
+    ADD_FAILURE() << "the steady solver did not stop";
+  } catch (const silo::Interrupted& e) {
+    EXPECT_NE(std::string(e.what()).find("was stopped at steady iteration 1"), std::string::npos) << e.what();
+  }
+  try {
+    (void)sc::solve(cfg, log);
+    ADD_FAILURE() << "the transient solver did not stop";
+  } catch (const silo::Interrupted& e) {
+    EXPECT_NE(std::string(e.what()).find("was stopped at time step 1 (t = 0)"), std::string::npos) << e.what();
+  }
+  for (const char* name : {"-steady_pc_type", "-steady_ksp_type", "-visc_pc_type", "-proj_pc_type"}) {
+    PetscBool has = PETSC_FALSE;
+    ASSERT_EQ(PetscOptionsHasName(nullptr, nullptr, name, &has), 0);
+    EXPECT_FALSE(has) << name;
+  }
+  stop = false;
+  cfg.picard_tolerance = kPicard;
+  const sc::SolverOutput o = sc::solve_steady(cfg, log);
+  EXPECT_TRUE(o.converged) << log.str();
+  EXPECT_GT(o.q_out, 0);
 }
