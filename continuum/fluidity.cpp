@@ -258,7 +258,8 @@ std::vector<double> FluiditySolver::solve_at_shear_rate(const RheologyModel& mod
   st.newton_converged = false;
   for (int it = 1; it <= max_iterations; ++it) {
     for (std::size_t c = 0; c < n; ++c) {
-      const double mu = stress_ratio(c, g[c]);
+      const double eta = p[c] > 0 ? model.viscosity(gammadot[c], p[c], std::max(g[c], 0.0)) : 0.0;
+      const double mu = p[c] > 0 ? eta * gammadot[c] / p[c] : 0.0;  // stress_ratio(c, g[c])
       const double gloc = law->local_fluidity(mu, p[c]);
       // s = d g_loc / d g through mu(g). The fluidity law's mu = gammadot / g_e, g_e = p / eta the
       // fluidity the clamped viscosity stands for, gives dmu/dg = -mu / g_e: where eta is clamped
@@ -266,7 +267,6 @@ std::vector<double> FluiditySolver::solve_at_shear_rate(const RheologyModel& mod
       // would send a Newton step from g = 0 across the root into the zone where g_loc = 0 and back
       // (a cycle). s <= 0 (g_loc rises with mu), so alpha = 1 - s >= 1 keeps the matrix symmetric
       // positive definite. d g_loc / d mu by central differences of the model's own g_loc.
-      const double eta = p[c] > 0 ? model.viscosity(gammadot[c], p[c], std::max(g[c], 0.0)) : 0.0;
       const double g_e = eta > 0 ? p[c] / eta : 0.0;
       const double dmu_dg = g_e > 0 ? -mu / g_e : 0.0;
       const double dm = 1e-7 * std::max(mu, 1e-3);
@@ -275,9 +275,9 @@ std::vector<double> FluiditySolver::solve_at_shear_rate(const RheologyModel& mod
           (law->local_fluidity(mu_hi, p[c]) - law->local_fluidity(mu_lo, p[c])) / (mu_hi - mu_lo);
       const double slope = std::min(0.0, dgloc_dmu * dmu_dg);
       // The row is (h^2 / xi^2)(g - g_loc) + (-h^2 lap g): xi(mu(g)) is differentiated too,
-      // r = d ln(h^2 / xi^2) / d g (g^n - g_loc^n), kept where it adds to the diagonal (r >= 0: the
-      // creeping zone, and the flowing zone where diffusion holds g below g_loc) and dropped where it
-      // would take from it, so the matrix stays positive definite.
+      // r = d ln(h^2 / xi^2) / d g (g^n - g_loc^n), >= 0 in the creeping zone and where diffusion
+      // holds g below g_loc; where it is negative it is clipped at -(1 - s) / 2, so the diagonal
+      // excess keeps at least half of (1 - s) h^2 / xi^2 and the matrix stays positive definite.
       const double x = law->cooperativity_length(mu);
       const double dxi_dmu = (law->cooperativity_length(mu_hi) - law->cooperativity_length(mu_lo)) / (mu_hi - mu_lo);
       const double r = std::max(-0.5 * (1.0 - slope), -2.0 * dxi_dmu / x * dmu_dg * (g[c] - gloc));
