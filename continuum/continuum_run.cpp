@@ -52,6 +52,8 @@ std::vector<NullReason> null_reasons(const Case& c, const FieldSet& fs, const Si
   r.push_back({"base_profile.sigma_yy[*]", "no base over the orifice (|x| < D/2)"});
   r.push_back({"residuals.inflow_outflow_mismatch", "nothing flows out (area_flux_out = 0): no relative mismatch"});
   r.push_back({"rheology.barker_gray_*", "defined only for rheology.regularisation = \"barker_gray\""});
+  r.push_back({"stall", "no limit cycle was accepted: the solve met its tolerance (or did not converge, or the "
+                        "transient solver ran; see \"converged\")"});
   const std::string solver = "the solver produced no finite value (it diverged or stopped before measuring "
                              "it; see \"converged\" and the solver's progress output)";
   for (const char* key : {"mass_flow_rate", "area_flux_*", "mass_flow_rate_steadiness", "residuals.*"})
@@ -233,6 +235,15 @@ ContinuumResult run_one(const Case& c, std::ostream& progress, const std::atomic
   s["t_end"] = o.t;
   s["wall_seconds"] = o.wall_seconds;
   s["converged"] = o.converged;
+  // A steady iteration accepted in a limit cycle (continuum-numerics 12): the band of Q over the
+  // last window is the iteration error of Q (and of m_f), added to the grid error.
+  s["stall"] = o.stalled ? nlohmann::json{{"q_band_relative", o.stall_band},
+                                          {"definition",
+                                           "the steady iteration stalled in a limit cycle and was accepted: Q stayed "
+                                           "within (max - min) / mean = q_band_relative over the last "
+                                           "-steady_stall_window iterations; m_f carries that relative iteration "
+                                           "error, the other quantities no estimate of theirs"}}
+                         : nlohmann::json(nullptr);
   s["steady_tolerance"] = cfg.steady_tolerance;
   s["residuals"] = {{"div_u_max_relative", num(o.div_max_rel)},
                     {"du_dt_max_relative", num(o.du_dt_rel)},

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <string>
 
 #include "compare/case/case_file.hpp"
 #include "continuum/continuum_run.hpp"
@@ -13,13 +14,20 @@ namespace {
 constexpr const char* kEstimate =
     "abs(q(h) - q(2h)): the plain difference to the grid of twice the cell size (Richardson's "
     "estimate of the error of q(h) for order 1; y_t0 and the stresses near the yield surface "
-    "converge at about first order)";
+    "converge at about first order); for m_f, combined in quadrature with the band of Q of a solve accepted "
+    "in a limit cycle (continuum/summary.json stall, either grid)";
 
 double number_or_nan(const nlohmann::json& j, const char* key) {
   return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
 }
 
 nlohmann::json num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+
+// The relative band of Q of a solve accepted in a limit cycle (0 for a converged one).
+double stall_band(const nlohmann::json& summary) {
+  const auto it = summary.find("stall");
+  return it != summary.end() && it->is_object() ? it->value("q_band_relative", 0.0) : 0.0;
+}
 
 }  // namespace
 
@@ -71,7 +79,11 @@ nlohmann::json grid_error_from(const nlohmann::json& fine, const nlohmann::json&
   nlohmann::json q = nlohmann::json::object();
   for (const char* key : kComparedQuantities) {
     const double f = number_or_nan(fine, key), c2 = number_or_nan(coarse, key);
-    q[key] = {{"coarse", num(c2)}, {"difference", num(f - c2)}, {"error", num(std::abs(f - c2))}};
+    double error = std::abs(f - c2);
+    // A solve accepted in a limit cycle (summary "stall") adds its band of Q to the error of m_f.
+    if (std::string(key) == "mass_flow_rate")
+      error = std::hypot(error, stall_band(fine) * f, stall_band(coarse) * c2);
+    q[key] = {{"coarse", num(c2)}, {"difference", num(f - c2)}, {"error", num(error)}};
   }
   g["quantities"] = q;
   return g;

@@ -71,6 +71,10 @@ struct SolverOutput {
   double t = 0;
   std::int64_t steps = 0;
   bool converged = false;
+  // Steady solver: converged by acceptance of a stalled iteration (stall_detector.hpp), with Q in a
+  // band of stall_band (relative) over the last window: the iteration error of Q.
+  bool stalled = false;
+  double stall_band = 0;
   double q_out = 0, q_in = 0;       // area flux out of the orifice, in through the top [d^2/sqrt(d/g)]
   double mass_out = 0, mass_in = 0; // rho phi v through the orifice and the top [rho g^1/2 d^3/2]
   double steadiness = 0;            // |Q(t) - Q(t - window)| / (window Q)

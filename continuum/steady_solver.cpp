@@ -25,6 +25,7 @@
 #include <petscksp.h>
 
 #include "continuum/anderson.hpp"
+#include "continuum/stall_detector.hpp"
 #include "continuum/fluidity.hpp"
 #include "continuum/mac_grid.hpp"
 #include "continuum/viscous_tangent.hpp"
@@ -507,6 +508,11 @@ struct Settings {
   FluidityUpdate fluidity_update = FluidityUpdate::shear_rate;
   double fluidity_newton_rtol = 1e-6;  // the shear-rate update's Newton iterations: to max |dg| / max g ...
   PetscInt fluidity_newton_max_it = 20;  // ... or this many
+  // A stalled iteration is accepted when Q stays in a band of this relative width (0: never;
+  // stall_detector.hpp): 1e-3, a tenth of the smallest grid error of m_f measured at h = 0.5
+  // (1.4 %, validation.md 5.4), so the band adds < 1 % to the error the comparison uses.
+  double stall_tolerance = 1e-3;
+  PetscInt stall_window = 50;
   PetscBool newton = PETSC_FALSE;  // the viscous Newton tangent (section 13) once du/u < newton_switch
   double newton_switch = 1e-2;
   bool profile = false;
@@ -626,6 +632,12 @@ PetscErrorCode read_settings(SteadyCtx& c, Settings& s) {
   if (c.cfg.model && c.cfg.model->nonlocal() && s.fluidity_update == FluidityUpdate::stress_ratio) s.anderson = 0;
   PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-steady_anderson_depth", &n, &set));
   if (set) s.anderson = std::max<PetscInt>(0, n);
+  PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-steady_stall_tolerance", &r, &set));
+  if (set) s.stall_tolerance = r;
+  PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-steady_stall_window", &n, &set));
+  if (set) s.stall_window = n;
+  PetscCheck(s.stall_tolerance >= 0 && s.stall_tolerance < 1 && s.stall_window >= 2, c.comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-steady_stall_tolerance must be in [0, 1) and -steady_stall_window >= 2");
   PetscBool prof = PETSC_FALSE;
   PetscCall(PetscOptionsHasName(nullptr, nullptr, "-continuum_profile", &prof));
   s.profile = prof;
@@ -673,6 +685,8 @@ PetscErrorCode describe(SteadyCtx& c, SolverOutput& o, const Settings& s) {
                                    {"steady_relax_fluidity", num(s.relax_g)},
                                    {"steady_relax_fluidity_min", num(s.relax_g_min)},
                                    {"steady_relax_fluidity_grow", num(s.relax_g_grow)},
+                                   {"steady_stall_tolerance", num(s.stall_tolerance)},
+                                   {"steady_stall_window", num(static_cast<double>(s.stall_window))},
                                    {"steady_newton", s.newton ? "true" : "false"},
                                    {"steady_newton_switch", num(s.newton_switch)},
                                    {"steady_newton_alpha", num(c.newton_alpha)}});
@@ -752,6 +766,7 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
     // max |target - current| of the relaxed field (phi, or g / max g) in the last iteration
     double field_change = 0;
     FluidityRelaxation relax_g(s);
+    StallDetector stall(s.stall_tolerance, static_cast<std::size_t>(s.stall_window));
     Residual res;
     bool newton = false;  // the tangent is on (Settings::newton and du/u below newton_switch)
     for (int k = 1; k <= cfg.max_picard_iterations; ++k) {
@@ -865,7 +880,19 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
       const double tol = cfg.picard_tolerance;
       // Q is the compared quantity; the velocity update bounds how far the fields still move.
       // The relaxed fields (phi, g) must have stopped moving too.
-      const bool done = k > 2 && o.du_dt_rel < tol && o.steadiness < 0.1 * tol && field_change < 10 * tol;
+      const bool converged = k > 2 && o.du_dt_rel < tol && o.steadiness < 0.1 * tol && field_change < 10 * tol;
+      // Or stalled in a limit cycle with Q in a narrow band (stall_detector.hpp): accepted, and the
+      // band reported as the iteration error of Q.
+      const std::optional<double> band = converged ? std::nullopt : stall.observe(q, o.du_dt_rel);
+      if (band) {
+        o.stalled = true;
+        o.stall_band = *band;
+        if (rank == 0 && cfg.progress_every > 0)
+          progress << "continuum steady iteration " << k << ": stalled (du/u " << o.du_dt_rel << ", field change "
+                   << field_change << "); accepted with Q in a band of " << *band << " of itself over the last "
+                   << s.stall_window << " iterations\n";
+      }
+      const bool done = converged || band.has_value();
       if (rank == 0 && cfg.progress_every > 0 && (k % 10 == 0 || done || k == 1)) {
         char line[256];
         std::snprintf(line, sizeof line,

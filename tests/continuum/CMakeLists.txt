@@ -20,3 +20,4 @@ siloflow_add_test(continuum_model_verify_test SOURCES model_verify_test.cpp pets
                   LIBS silo::continuum NO_GTEST_MAIN TIMEOUT 300)
 siloflow_add_test(continuum_viscous_tangent_test SOURCES viscous_tangent_test.cpp petsc_main.cpp LABELS unit
                   LIBS silo::continuum NO_GTEST_MAIN TIMEOUT 120)
+siloflow_add_test(continuum_stall_detector_test SOURCES stall_detector_test.cpp LABELS unit LIBS silo::continuum)
