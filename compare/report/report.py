@@ -224,6 +224,13 @@ def side_details(res: Result) -> str:
                 vals.append(fmt_pm(*value_err(s, key)))
         if any(v != "n/a" for v in vals):
             rows.append([label] + vals)
+    # A steady solve accepted in a limit cycle (continuum summary "stall"): its band of Q, the
+    # iteration error already inside the continuum's error of m_f.
+    sums = [res.sides[side].summary or {} for side in names]
+    if any(isinstance(sm.get("stall"), dict) for sm in sums):
+        rows.append(["accepted in a limit cycle: band of Q"] +
+                    [fmt_num(sm["stall"].get("q_band_relative"), 2) if isinstance(sm.get("stall"), dict)
+                     else ("no" if "stall" in sm else "n/a") for sm in sums])
     for side in names:
         w = (res.sides[side].summary or {}).get("warnings")
         if isinstance(w, list) and w:

@@ -36,6 +36,8 @@ PROVENANCE = {"siloflow_version": "0.1.0", "git_commit": "0123456789abcdef012345
               "git_dirty": "false", "build_type": "Release", "created_utc": "2026-01-02T03:04:05Z",
               "host": "synthetic-host"}
 LITERATURE = {"mu_s": 0.3819, "mu_2": 0.6435, "I0": 0.279}  # the case's [rheology] (Jop et al.)
+# A continuum summary's "stall" (continuum/continuum_run.cpp): a steady solve accepted in a limit cycle.
+STALL = {"q_band_relative": 2.774e-4, "definition": "synthetic"}
 # A continuum summary's "rheology" (continuum/rheology_mu_of_I.cpp, parameters()).
 CONTINUUM_RHEOLOGY = {"model": "mu_of_I", **LITERATURE, "eta_min": 1.0, "eta_max": 1e4, "p_min": 1e-3,
                       "bulk_density": 0.84, "regularisation": "clamp"}
@@ -228,6 +230,8 @@ def make_result_dir(d: Path, W=40.0, D=14.0, H=60.0, sides=("dem", "continuum"),
             s["rheology"] = CONTINUUM_RHEOLOGY | rheology_note()
         elif side != "dem":
             s["rheology"] = dict(CONTINUUM_RHEOLOGY)
+        if side != "dem":  # the literature continuum accepted in a limit cycle, the calibrated one converged
+            s["stall"] = STALL if side == "continuum" else None
         s["outlet"] = outlet_numbers(W, D, H, side)
         (d / side).mkdir(exist_ok=True)
         (d / side / "summary.json").write_text(json.dumps(s, indent=2))

@@ -224,6 +224,9 @@ class Checks(unittest.TestCase):
         self.assertIn("Continuum rheology: model = mu_of_I", html)
         self.assertIn("critical_gradient = 0.01", html, "case.toml text")
         self.assertIn("Nothing is missing", html)
+        # a continuum solve accepted in a limit cycle says so, with its band of Q; the DEM has none
+        self.assertRegex(html, r'<tr><td class="l">accepted in a limit cycle: band of Q</td><td>n/a</td>'
+                               r'<td>0\.00028</td></tr>')
         # provenance: the code that made each summary, and the one that drew the report
         prov = html[html.index("Provenance</h2>"):]
         self.assertIn(syn.PROVENANCE["git_commit"], prov)
