@@ -17,5 +17,8 @@ set_source_files_properties(pair_kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS
   "${DEM_KERNEL_COMMON};-mno-avx512f;-mavx2;-mfma;-mprefer-vector-width=256")
 set_source_files_properties(pair_kernel_scalar.cpp PROPERTIES COMPILE_OPTIONS
   "${DEM_KERNEL_COMMON};-fno-tree-vectorize")
+# One run over several cores (SiloSystem::set_threads, --threads-per-run): an OpenMP team per step.
+# libgomp comes with g++ (Debian's libgomp1), so no package is added.
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 target_link_libraries(silo_dem PUBLIC silo::compare Threads::Threads
-  PRIVATE siloflow_warnings siloflow_sanitizers siloflow_arch)
+  PRIVATE siloflow_warnings siloflow_sanitizers siloflow_arch OpenMP::OpenMP_CXX)

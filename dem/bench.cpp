@@ -13,9 +13,14 @@
 namespace silo::dem {
 
 std::vector<BenchSilo> bench_silos(const BenchOptions& o) {
-  return {{"demo", 40, 50, 14, o.settle_time, o.warmup_time, 1.0},
-          {"paper", 40, o.fill_height, o.orifice, o.settle_time, o.warmup_time, 1.0},
-          {"wide", 400, 250, 14, 3, 0.5, 1.0 / 3}};
+  const std::vector<BenchSilo> all = {{"demo", 40, 50, 14, o.settle_time, o.warmup_time, 1.0},
+                                      {"paper", 40, o.fill_height, o.orifice, o.settle_time, o.warmup_time, 1.0},
+                                      {"wide", 400, 250, 14, 3, 0.5, 1.0 / 3}};
+  if (o.only.empty()) return all;
+  std::vector<BenchSilo> chosen;
+  for (const BenchSilo& b : all)
+    if (std::find(o.only.begin(), o.only.end(), b.name) != o.only.end()) chosen.push_back(b);
+  return chosen;
 }
 
 namespace {
@@ -68,6 +73,8 @@ nlohmann::json bench_silo(const BenchSilo& b, const BenchOptions& o, Progress* p
   const auto steps = static_cast<std::int64_t>(std::llround(b.time_scale * o.timed_time / s.dt()));
   // Copies of the discharging silo for the all-cores run, taken before the one-core window.
   std::vector<SiloSystem> copies(all_cores > 1 ? all_cores : 0, s);
+  // And one copy for one run on every core (SiloSystem::set_threads).
+  std::vector<SiloSystem> threaded(all_cores > 1 ? 1 : 0, s);
   const Timed t = time_steps(s, steps);
   const double n = static_cast<double>(s.particles().size());
   const double particle_steps = n * static_cast<double>(t.steps);
@@ -104,6 +111,22 @@ nlohmann::json bench_silo(const BenchSilo& b, const BenchOptions& o, Progress* p
                       {"particle_steps_per_second",
                        particle_steps * static_cast<double>(copies.size()) / wall}};
   }
+  if (!threaded.empty()) {
+    // One run on every core: wall clock (the team's CPU time is spread over its threads), the
+    // speed-up over the one-core run above, and whether it reached the same state bit for bit.
+    SiloSystem& r = threaded.front();
+    r.set_threads(static_cast<int>(all_cores));
+    const Timed tt = time_steps(r, steps);
+    const Particles &pa = s.particles(), &pb = r.particles();
+    const bool same = pa.x == pb.x && pa.y == pb.y && pa.vx == pb.vx && pa.vy == pb.vy && pa.omega == pb.omega &&
+                      pa.fx == pb.fx && pa.fy == pb.fy && pa.torque == pb.torque && pa.id == pb.id &&
+                      s.steps() == r.steps() && s.reinserted() == r.reinserted();
+    j["one_run_all_cores"] = {{"threads", all_cores},
+                              {"timed_seconds", tt.wall},
+                              {"particle_steps_per_second", particle_steps / tt.wall},
+                              {"speedup", t.wall / tt.wall},
+                              {"identical_to_one_thread", same}};
+  }
   return j;
 }
 
@@ -118,7 +141,7 @@ nlohmann::json run_benchmark(const BenchOptions& o, Progress* progress) {
     if (b.name == "paper") {
       for (const char* key : {"case", "n_particles", "settled", "timed_steps", "timed_seconds",
                               "timed_cpu_seconds", "neighbor_builds", "particle_steps_per_second",
-                              "particle_steps_per_cpu_second", "kernel", "all_cores"})
+                              "particle_steps_per_cpu_second", "kernel", "all_cores", "one_run_all_cores"})
         j[key] = silos.back()[key];
     }
   }

@@ -27,12 +27,13 @@ struct BenchOptions {
   double warmup_time = 2;    // discharge before timing [sqrt(d/g)]
   double timed_time = 3;     // timed discharge of the paper case [sqrt(d/g)]
   double settle_time = 40;   // settling cap [sqrt(d/g)]
+  std::vector<std::string> only;  // the silos to run by name (demo, paper, wide); empty: all
 };
 
 // The demo silo (N = 2150), the paper case (fill_height, orifice of `o`; N = 10920) and a wide silo
 // W = 400, H = 250 (N ~ 109,000): settled for at most 3 sqrt(d/g) (the loose fill has compacted by
 // then; settling fully would cost more than the rest of the benchmark), 0.5 of discharge, then a
-// third of the paper case's window timed.
+// third of the paper case's window timed. With o.only, those of them only.
 std::vector<BenchSilo> bench_silos(const BenchOptions& o);
 
 // One silo on one core (particle_steps_per_second by the wall clock, particle_steps_per_cpu_second by

@@ -109,7 +109,11 @@ RunResult load_finished_run(const std::filesystem::path& done) {
 }
 
 RunResult one_run(const Case& c, std::int64_t r, Progress* progress, const EnsembleControl& ctl) {
-  if (ctl.out_dir.empty()) return run_discharge(c, r, progress);
+  if (ctl.out_dir.empty()) {
+    RunControl rc;
+    rc.threads = ctl.threads_per_run;
+    return run_discharge(c, r, progress, rc);
+  }
   const auto done = done_file(ctl.out_dir, r);
   const auto ckpt = run_file(ctl.out_dir, "checkpoints", r, "ckpt");
   if (ctl.resume && std::filesystem::exists(done)) return load_finished_run(done);
@@ -118,6 +122,7 @@ RunResult one_run(const Case& c, std::int64_t r, Progress* progress, const Ensem
     std::filesystem::remove(ckpt);
   }
   RunControl rc{ckpt, ctl.resume, ctl.checkpoint_interval, ctl.stop};
+  rc.threads = ctl.threads_per_run;
   RunResult result = run_discharge(c, r, progress, rc);
   ArchiveWriter w;
   save_run(w, result);
@@ -224,10 +229,14 @@ EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress,
   std::atomic<std::size_t> next{0};
   std::mutex failure_mutex;
   std::exception_ptr failure;
+  const int threads = std::max(1, std::min<int>(jobs, static_cast<int>(mine.size())));
+  // Fewer runs here than jobs: the spare threads work inside the runs (the result is the same).
+  EnsembleControl per_run = control;
+  per_run.threads_per_run = std::max(control.threads_per_run, std::max(1, jobs) / threads);
   auto worker = [&] {
     for (std::size_t k = next++; k < mine.size(); k = next++) {
       try {
-        local[k] = kept(c, one_run(c, mine[k], progress, control));
+        local[k] = kept(c, one_run(c, mine[k], progress, per_run));
       } catch (...) {
         std::lock_guard lock(failure_mutex);
         if (!failure) failure = std::current_exception();
@@ -235,7 +244,6 @@ EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress,
       }
     }
   };
-  const int threads = std::max(1, std::min<int>(jobs, static_cast<int>(mine.size())));
   std::vector<std::thread> pool;
   for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
   worker();

@@ -70,10 +70,14 @@ struct EnsembleControl {
   double checkpoint_interval = 0;
   const std::atomic<bool>* stop = nullptr;
   int rank = 0, ranks = 1;
+  // Threads per run (--threads-per-run; SiloSystem::set_threads). run_ensemble raises it to
+  // jobs / (runs on this process) when there are fewer runs than jobs.
+  int threads_per_run = 1;
 };
 
 // Runs the ensemble on `jobs` threads per process (runs are independent and each is
-// deterministic in its seed, so the result depends on neither jobs nor ranks). On ranks other
+// deterministic in its seed, so the result depends on neither jobs, ranks nor threads per run;
+// with fewer runs here than jobs, the spare threads go to the runs, control.threads_per_run at least). On ranks other
 // than 0 the result holds no runs. Throws Interrupted after checkpointing when stopped.
 EnsembleResult run_ensemble(const Case& c, int jobs, Progress* progress,
                             const EnsembleControl& control = {});

@@ -187,6 +187,7 @@ RunResult run_discharge(const Case& c, std::int64_t run_index, Progress* progres
     return SiloSystem(c, loose_fill(c, st.res.seed), st.res.seed ^ 0xD1B54A32D192ED03ULL);
   };
   SiloSystem s = make_system();
+  s.set_threads(control.threads);
   RunResult& res = st.res;
   res.n_particles = static_cast<std::int64_t>(s.particles().size());
   const auto samples = std::llround(c.dem.average_time / c.dem.sample_interval);

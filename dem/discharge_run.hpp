@@ -57,6 +57,8 @@ struct RunControl {
   double checkpoint_interval = 0;
   const std::atomic<bool>* stop = nullptr;
   double stop_at_time = std::numeric_limits<double>::infinity();
+  // Threads of this one run (SiloSystem::set_threads): the result is the same bit for bit.
+  int threads = 1;
 };
 
 // The run was stopped and its checkpoint written (continue with --resume). A silo::Interrupted

@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <numbers>
+#include <utility>
+
+#include <omp.h>
 #include <sstream>
 #include <stdexcept>
 
@@ -150,31 +154,75 @@ DriftSummary drift(std::size_t n, double dt, double* __restrict x, double* __res
   return {max_d2, crossed, lowest};
 }
 
+
+// [lo, hi) of `count` items for thread t of nt: contiguous, in thread order.
+std::pair<std::size_t, std::size_t> share(std::size_t count, int t, int nt) {
+  const auto T = static_cast<std::size_t>(nt), k = static_cast<std::size_t>(t);
+  return {count * k / T, count * (k + 1) / T};
+}
+
 }  // namespace
 
 // Velocity Verlet: half kick, drift, forces at the new positions (with the half-step velocities
 // in the dashpots), half kick. The drift also tracks the largest displacement since the last
 // list build, the mass crossing y = 0 and grains that have left, so the state is read once.
+// With threads_ > 1 one OpenMP team runs the step (set_threads): the grain loops on whole drift
+// chunks per thread, the pairs in contiguous ranges; the bookkeeping and the rebuild on one thread.
 void SiloSystem::step() {
   const std::size_t n = p_.size();
   const double h = 0.5 * dt_;
-  half_kick(n, h, p_.vx.data(), p_.vy.data(), p_.omega.data(), p_.fx.data(), p_.fy.data(),
-            p_.torque.data(), p_.inv_mass.data(), p_.inv_inertia.data());
-  const DriftSummary d = drift(n, dt_, p_.x.data(), p_.y.data(), p_.vx.data(), p_.vy.data(),
-                               p_.mass.data(), p_.x_ref.data(), p_.y_ref.data(), kOutflowDepth,
-                               0.5 * kParkedY);
-  outflow_mass_ += d.crossed;
-  ++steps_;
-  if (d.lowest < kExitDepth) {
-    for (std::size_t i = 0; i < n; ++i)
-      if (p_.y[i] < kExitDepth && p_.y[i] > 0.5 * kParkedY) park(i);
+  const std::size_t chunks = (n + kDriftChunk - 1) / kDriftChunk;
+  drift_parts_.resize(3 * chunks);
+  std::exception_ptr failure;
+#pragma omp parallel num_threads(threads_) if (threads_ > 1)
+  {
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    const auto [c0, c1] = share(chunks, t, nt);
+    const std::size_t g0 = std::min(n, c0 * kDriftChunk), g1 = std::min(n, c1 * kDriftChunk);
+    half_kick(g1 - g0, h, p_.vx.data() + g0, p_.vy.data() + g0, p_.omega.data() + g0, p_.fx.data() + g0,
+              p_.fy.data() + g0, p_.torque.data() + g0, p_.inv_mass.data() + g0, p_.inv_inertia.data() + g0);
+    for (std::size_t c = c0; c < c1; ++c) {
+      const std::size_t a = c * kDriftChunk, b = std::min(n, a + kDriftChunk);
+      const DriftSummary d = drift(b - a, dt_, p_.x.data() + a, p_.y.data() + a, p_.vx.data() + a,
+                                   p_.vy.data() + a, p_.mass.data() + a, p_.x_ref.data() + a, p_.y_ref.data() + a,
+                                   kOutflowDepth, 0.5 * kParkedY);
+      drift_parts_[3 * c] = d.max_d2;
+      drift_parts_[3 * c + 1] = d.crossed;
+      drift_parts_[3 * c + 2] = d.lowest;
+    }
+#pragma omp barrier
+#pragma omp single
+    {
+      try {
+        // The chunks in order: the same sums for every thread count.
+        DriftSummary d;
+        for (std::size_t c = 0; c < chunks; ++c) {
+          d.max_d2 = std::max(d.max_d2, drift_parts_[3 * c]);
+          d.crossed += drift_parts_[3 * c + 1];
+          d.lowest = std::min(d.lowest, drift_parts_[3 * c + 2]);
+        }
+        outflow_mass_ += d.crossed;
+        ++steps_;
+        if (d.lowest < kExitDepth) {
+          for (std::size_t i = 0; i < n; ++i)
+            if (p_.y[i] < kExitDepth && p_.y[i] > 0.5 * kParkedY) park(i);
+        }
+        const bool park_expired = !parked_.empty() && steps_ - first_park_step_ >= kMaxParkSteps;
+        if (rebuild_due_ || park_expired || d.max_d2 > 0.25 * skin_ * skin_) rebuild();
+        size_pair_arrays();
+      } catch (...) {
+        failure = std::current_exception();
+      }
+    }
+    if (!failure) {
+      if (record_next_) force_pass<true>(t, nt);
+      else force_pass<false>(t, nt);
+      // The grain ranges of the first half kick: a rebuild re-sorted the grains, not their count.
+      half_kick(g1 - g0, h, p_.vx.data() + g0, p_.vy.data() + g0, p_.omega.data() + g0, p_.fx.data() + g0,
+                p_.fy.data() + g0, p_.torque.data() + g0, p_.inv_mass.data() + g0, p_.inv_inertia.data() + g0);
+    }
   }
-  const bool park_expired = !parked_.empty() && steps_ - first_park_step_ >= kMaxParkSteps;
-  if (rebuild_due_ || park_expired || d.max_d2 > 0.25 * skin_ * skin_) rebuild();
-  if (record_next_) compute_forces<true>();
-  else compute_forces<false>();
-  half_kick(n, h, p_.vx.data(), p_.vy.data(), p_.omega.data(), p_.fx.data(), p_.fy.data(),
-            p_.torque.data(), p_.inv_mass.data(), p_.inv_inertia.data());
+  if (failure) std::rethrow_exception(failure);
 }
 
 // A parked grain sits far outside the silo, at rest and out of every contact, until reinserted.
@@ -255,27 +303,47 @@ void SiloSystem::rebuild() {
 // (pairs out of contact, and contacts whose force the clip has set to 0, add nothing to a stress).
 template <bool kRecord>
 void SiloSystem::compute_forces() {
+  size_pair_arrays();
+  force_pass<kRecord>(0, 1);
+}
+
+void SiloSystem::size_pair_arrays() {
   const std::size_t pairs = list_.pairs();
   pair_fx_.resize(pairs);
   pair_fy_.resize(pairs);
   pair_ft_.resize(pairs);
-  const PairKernelInput in{p_.x.data(),        p_.y.data(),         p_.vx.data(),
-                           p_.vy.data(),       p_.omega.data(),     p_.radius.data(),
-                           list_.first.data(), list_.partner.data(), list_.pair_eta.data(),
-                           pairs,              pair_law_};
-  pair_forces(kernel_, in, {pair_fx_.data(), pair_fy_.data(), pair_ft_.data()});
-  const PairSumInput sum{p_.size(),           p_.mass.data(),        p_.radius.data(),
-                         gravity_x_,          gravity_y_,            list_.start.data(),
-                         list_.in_start.data(), list_.in_pair.data(), pair_fx_.data(),
+}
+
+// Orphaned worksharing: called inside step()'s parallel region by every thread of its team, the
+// single and barrier constructs bind to that team; called outside one (nt = 1), they are no-ops.
+// The per-pair arrays must have the list's size (size_pair_arrays).
+template <bool kRecord>
+void SiloSystem::force_pass(int t, int nt) {
+  const std::size_t pairs = list_.pairs(), n = p_.size();
+  const auto [k0, k1] = share(pairs, t, nt);
+  const PairKernelInput in{p_.x.data(),        p_.y.data(),           p_.vx.data(),
+                           p_.vy.data(),       p_.omega.data(),       p_.radius.data(),
+                           list_.first.data() + k0, list_.partner.data() + k0, list_.pair_eta.data() + k0,
+                           k1 - k0,            pair_law_};
+  pair_forces(kernel_, in, {pair_fx_.data() + k0, pair_fy_.data() + k0, pair_ft_.data() + k0});
+#pragma omp barrier
+  const auto [i0, i1] = share(n, t, nt);
+  const PairSumInput sum{i1 - i0,           p_.mass.data() + i0,        p_.radius.data() + i0,
+                         gravity_x_,          gravity_y_,                 list_.start.data() + i0,
+                         list_.in_start.data() + i0, list_.in_pair.data(), pair_fx_.data(),
                          pair_fy_.data(),     pair_ft_.data()};
-  sum_pair_forces(sum, p_.fx.data(), p_.fy.data(), p_.torque.data());
-  if constexpr (kRecord) {
-    pair_records_.clear();
-    for (std::size_t k = 0; k < pairs; ++k)
-      if (pair_fx_[k] != 0 || pair_fy_[k] != 0)
-        pair_records_.push_back({list_.first[k], list_.partner[k], pair_fx_[k], pair_fy_[k]});
+  sum_pair_forces(sum, p_.fx.data() + i0, p_.fy.data() + i0, p_.torque.data() + i0);
+#pragma omp barrier
+#pragma omp single
+  {
+    if constexpr (kRecord) {
+      pair_records_.clear();
+      for (std::size_t k = 0; k < pairs; ++k)
+        if (pair_fx_[k] != 0 || pair_fy_[k] != 0)
+          pair_records_.push_back({list_.first[k], list_.partner[k], pair_fx_[k], pair_fy_[k]});
+    }
+    wall_forces<kRecord>();
   }
-  wall_forces<kRecord>();
 }
 
 template void SiloSystem::compute_forces<true>();

@@ -109,6 +109,16 @@ class SiloSystem {
     gravity_y_ = gy;
     compute_forces();
   }
+  // Threads of one run (docs/performance.md, issue 11): step() spreads the half kicks, the drift,
+  // the pair kernel and the per-grain sums over a team of this many OpenMP threads, each on a
+  // contiguous range of pairs or of grains (the grains are sorted by cell, so a range is a slab of
+  // the silo). Every per-pair and per-grain value is computed by the same code in the same order
+  // whatever the count, and the drift's reductions are taken over fixed chunks of kDriftChunk
+  // grains summed in chunk order, so T threads give the serial trajectory and outflow bit for bit
+  // (tested). The neighbour-list rebuild, parking and the walls stay on one thread.
+  void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+  int threads() const { return threads_; }
+  static constexpr std::size_t kDriftChunk = 256;
   // The pair kernel variant (dem/pair_kernel.hpp; default_kernel_variant() at construction).
   // Setting it recomputes the forces; tests compare the variants.
   KernelVariant kernel_variant() const { return kernel_; }
@@ -123,6 +133,10 @@ class SiloSystem {
   template <bool kRecord>
   void compute_forces();
   void compute_forces() { compute_forces<false>(); }
+  // The force evaluation by thread t of a team of nt (nt = 1 outside a parallel region).
+  template <bool kRecord>
+  void force_pass(int t, int nt);
+  void size_pair_arrays();  // pair_fx_, pair_fy_, pair_ft_ to the list's pairs
   template <bool kRecord>
   void wall_forces();
   void park(std::size_t i);
@@ -134,6 +148,8 @@ class SiloSystem {
   ContactLaw pair_law_, wall_law_;
   NeighborList list_;
   KernelVariant kernel_ = default_kernel_variant();
+  int threads_ = 1;
+  std::vector<double> drift_parts_;  // per drift chunk: max d2, crossed mass, lowest centre
   std::vector<double> pair_fx_, pair_fy_, pair_ft_;  // per listed pair (dem/pair_kernel.hpp)
   WallLoads loads_;
   double dt_, skin_;

@@ -77,6 +77,7 @@ struct CaseArgs {
   std::string file, out;
   std::vector<std::string> overrides;
   int jobs = 1;
+  int threads_per_run = 1;
   bool resume = false;
 };
 
@@ -86,6 +87,10 @@ void add_case_args(CLI::App* cmd, CaseArgs& a, bool runs) {
   if (!runs) return;
   cmd->add_option("--out", a.out, "output directory (default out/<case name>)");
   cmd->add_option("--jobs,-j", a.jobs, "DEM runs in parallel on this many threads (per MPI rank)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--threads-per-run", a.threads_per_run,
+                  "threads inside each DEM run (the result is the same bit for bit; with fewer runs than "
+                  "-j, the spare threads go to the runs anyway)")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--resume", a.resume, "continue the DEM runs from their checkpoints in DIR");
 }
@@ -123,7 +128,7 @@ nlohmann::json run_dem(const silo::Case& c, const std::filesystem::path& dir, co
                        const MpiSession& mpi) {
   silo::Progress progress(std::cerr);
   silo::dem::EnsembleControl control{dir, a.resume, c.dem.checkpoint_interval, &g_stop,
-                                     mpi.rank, mpi.size};
+                                     mpi.rank, mpi.size, a.threads_per_run};
   const auto ensemble = silo::dem::run_ensemble(c, a.jobs, &progress, control);
   if (mpi.rank != 0) return {};
   auto s = silo::dem::summary_json(c, ensemble);
@@ -385,6 +390,8 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--out", bench_out, "directory for bench.json (default out/bench)");
   bench_cmd->add_option("--timed-time", bench.timed_time, "timed discharge [sqrt(d/g)]")
       ->check(CLI::PositiveNumber);
+  bench_cmd->add_option("--only", bench.only, "run only these silos (demo, paper, wide; default all)")
+      ->check(CLI::IsMember({"demo", "paper", "wide"}));
 
   spell_np_long(argc, argv);
   try {
@@ -563,9 +570,17 @@ int main(int argc, char** argv) {
       auto result = silo::dem::run_benchmark(bench, &progress);
       result["provenance"] = silo::provenance_json();  // which build the throughput is of
       silo::write_file_atomically(dir / "bench.json", result.dump(2) + "\n");
-      std::cout << "bench: " << result["n_particles"] << " grains, "
-                << result["particle_steps_per_second"].get<double>()
-                << " particle-steps/s on one core\nwrote " << (dir / "bench.json").string() << "\n";
+      for (const auto& sj : result["silos"])
+        std::cout << "bench: " << sj["name"].get<std::string>() << ", " << sj["n_particles"] << " grains: "
+                  << sj["particle_steps_per_second"].get<double>() << " particle-steps/s on one core\n";
+      if (result.contains("one_run_all_cores") && result["one_run_all_cores"].is_object()) {
+        const auto& r = result["one_run_all_cores"];
+        std::cout << "bench: one run on " << r["threads"] << " threads: " << r["particle_steps_per_second"].get<double>()
+                  << " particle-steps/s, " << r["speedup"].get<double>() << "x, "
+                  << (r["identical_to_one_thread"].get<bool>() ? "the same state bit for bit" : "NOT the same state")
+                  << "\n";
+      }
+      std::cout << "wrote " << (dir / "bench.json").string() << "\n";
       return 0;
     }
   } catch (const silo::CaseError& e) {

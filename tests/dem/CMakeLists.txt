@@ -9,3 +9,4 @@ siloflow_add_test(test_dem_mpi SOURCES test_mpi_ensemble.cpp LABELS mpi LIBS sil
                   NO_GTEST_MAIN MPI_RANKS 2)
 siloflow_add_test(test_dem_pair_forces SOURCES test_pair_forces.cpp LABELS verify LIBS silo::dem)
 siloflow_add_test(test_dem_cg_kernels SOURCES test_cg_kernels.cpp LABELS verify LIBS silo::dem)
+siloflow_add_test(test_dem_threads_per_run SOURCES test_threads_per_run.cpp LABELS case LIBS silo::dem)

@@ -1,0 +1,107 @@
+// One run over several threads (issue 11 item 3; SiloSystem::set_threads, RunControl::threads):
+// the threaded step computes every per-pair and per-grain value with the serial code in the serial
+// order and reduces the drift over fixed chunks, so T threads give the serial trajectory, outflow
+// and fields bit for bit. Tested for T = 2 and 3 (uneven ranges) on a discharging silo that
+// rebuilds its list, parks and reinserts grains, and on whole runs (settling, discharge, fields).
+#include <gtest/gtest.h>
+
+#include "dem/discharge_run.hpp"
+#include "dem/fill.hpp"
+
+namespace silo::dem {
+namespace {
+
+Case small_silo() {  // as the checkpoint test's: ~320 grains, two drift chunks
+  Case c;
+  c.silo.width = 20;
+  c.silo.orifice = 8;
+  c.silo.fill_height = 15;
+  c.dem.settle_time = 20;
+  c.dem.transient_time = 4;
+  c.dem.average_time = 6;
+  c.dem.block_time = 1.5;
+  return c;
+}
+
+void expect_same_state(const SiloSystem& a, const SiloSystem& b, const char* what) {
+  const Particles &p = a.particles(), &q = b.particles();
+  EXPECT_EQ(p.id, q.id) << what;
+  EXPECT_EQ(p.x, q.x) << what;
+  EXPECT_EQ(p.y, q.y) << what;
+  EXPECT_EQ(p.vx, q.vx) << what;
+  EXPECT_EQ(p.vy, q.vy) << what;
+  EXPECT_EQ(p.omega, q.omega) << what;
+  EXPECT_EQ(p.fx, q.fx) << what;
+  EXPECT_EQ(p.fy, q.fy) << what;
+  EXPECT_EQ(p.torque, q.torque) << what;
+  EXPECT_EQ(a.steps(), b.steps()) << what;
+  EXPECT_EQ(a.reinserted(), b.reinserted()) << what;
+  EXPECT_EQ(a.neighbors().builds, b.neighbors().builds) << what;
+  EXPECT_EQ(a.wall_loads().base_fy, b.wall_loads().base_fy) << what;
+  EXPECT_EQ(a.wall_loads().side_fy, b.wall_loads().side_fy) << what;
+}
+
+TEST(ThreadsPerRun, ADischargingSiloFollowsTheSerialTrajectoryBitForBit) {
+  Case c = small_silo();
+  c.silo.fill_height = 30;  // ~650 grains: three drift chunks
+  const std::uint64_t seed = run_seed(c.dem.seed, 0);
+  SiloSystem start(c, loose_fill(c, seed), seed);
+  bool settled = false;
+  settle(start, c, settled, nullptr, "settle");
+  start.open_orifice();
+  ASSERT_GT(start.particles().size(), 2 * SiloSystem::kDriftChunk)
+      << "the silo must span more than two drift chunks, so that every thread gets one";
+  SiloSystem serial = start, two = start, three = start;
+  two.set_threads(2);
+  three.set_threads(3);
+  ASSERT_EQ(three.threads(), 3);
+  const double outflow0 = serial.take_outflow_mass();
+  (void)two.take_outflow_mass();
+  (void)three.take_outflow_mass();
+  // 3 sqrt(d/g) of discharge: grains leave, are parked and reinserted; the list is rebuilt.
+  serial.advance(3.0);
+  two.advance(3.0);
+  three.advance(3.0);
+  EXPECT_GT(serial.reinserted(), start.reinserted()) << "no grain left the silo: the test does not exercise parking";
+  EXPECT_GT(serial.neighbors().builds, start.neighbors().builds + 5);
+  (void)outflow0;
+  const double out1 = serial.take_outflow_mass(), out2 = two.take_outflow_mass(), out3 = three.take_outflow_mass();
+  EXPECT_GT(out1, 0);
+  EXPECT_EQ(out2, out1);
+  EXPECT_EQ(out3, out1);
+  expect_same_state(serial, two, "2 threads");
+  expect_same_state(serial, three, "3 threads");
+  // A recorded step (the coarse graining's contact records) too.
+  serial.advance_and_record(0.01);
+  three.advance_and_record(0.01);
+  ASSERT_EQ(serial.pair_contacts().size(), three.pair_contacts().size());
+  for (std::size_t k = 0; k < serial.pair_contacts().size(); ++k) {
+    EXPECT_EQ(serial.pair_contacts()[k].fx, three.pair_contacts()[k].fx) << k;
+    EXPECT_EQ(serial.pair_contacts()[k].fy, three.pair_contacts()[k].fy) << k;
+  }
+  EXPECT_EQ(serial.wall_contacts().size(), three.wall_contacts().size());
+}
+
+TEST(ThreadsPerRun, AWholeRunGivesTheSerialResultBitForBit) {
+  const Case c = small_silo();
+  const RunResult reference = run_discharge(c, 0, nullptr);
+  RunControl control;
+  control.threads = 2;
+  const RunResult threaded = run_discharge(c, 0, nullptr, control);
+  EXPECT_EQ(threaded.mass_flow_rate, reference.mass_flow_rate);
+  EXPECT_EQ(threaded.sample_outflow_rate, reference.sample_outflow_rate);
+  EXPECT_EQ(threaded.phi0, reference.phi0);
+  EXPECT_EQ(threaded.settle_time_used, reference.settle_time_used);
+  EXPECT_EQ(threaded.steps, reference.steps);
+  EXPECT_EQ(threaded.reinserted, reference.reinserted);
+  EXPECT_EQ(threaded.neighbor_builds, reference.neighbor_builds);
+  ASSERT_EQ(threaded.field_blocks.size(), reference.field_blocks.size());
+  for (std::size_t b = 0; b < reference.field_blocks.size(); ++b) {
+    EXPECT_EQ(threaded.field_blocks[b].cells, reference.field_blocks[b].cells) << "block " << b;
+    EXPECT_EQ(threaded.field_blocks[b].base_fy, reference.field_blocks[b].base_fy) << "block " << b;
+    EXPECT_EQ(threaded.field_blocks[b].wall, reference.field_blocks[b].wall) << "block " << b;
+  }
+}
+
+}  // namespace
+}  // namespace silo::dem
