@@ -9,6 +9,20 @@
 
 namespace silo::dem::testing {
 
+// A small discharging silo (W 20, D 8, H 15: ~320 grains) with short phases: a whole run takes
+// about a second (the checkpoint and threads-per-run identity tests).
+inline Case small_discharge_case() {
+  Case c;
+  c.silo.width = 20;
+  c.silo.orifice = 8;
+  c.silo.fill_height = 15;
+  c.dem.settle_time = 20;
+  c.dem.transient_time = 4;
+  c.dem.average_time = 6;
+  c.dem.block_time = 1.5;
+  return c;
+}
+
 struct GrainInit {
   double x, y, diameter, vx = 0, vy = 0, omega = 0;
 };

@@ -6,24 +6,15 @@
 
 #include "compare/case/case_file.hpp"
 #include "dem/discharge_run.hpp"
+#include "dem_test_support.hpp"
 
 namespace silo::dem {
 namespace {
 
-Case small_silo() {
-  Case c;
-  c.silo.width = 20;
-  c.silo.orifice = 8;
-  c.silo.fill_height = 15;
-  c.dem.settle_time = 20;
-  c.dem.transient_time = 4;
-  c.dem.average_time = 6;
-  c.dem.block_time = 1.5;
-  return c;
-}
+using silo::dem::testing::small_discharge_case;
 
 TEST(Checkpoint, InterruptedAndResumedRunIsIdenticalToAnUninterruptedOne) {
-  const Case c = small_silo();
+  const Case c = small_discharge_case();
   const auto dir = std::filesystem::temp_directory_path() / "siloflow_checkpoint_test";
   std::filesystem::remove_all(dir);
   const auto file = dir / "run.ckpt";
@@ -70,7 +61,7 @@ TEST(Checkpoint, InterruptedAndResumedRunIsIdenticalToAnUninterruptedOne) {
 }
 
 TEST(Checkpoint, ACheckpointOfAnotherCaseIsRefused) {
-  Case c = small_silo();
+  Case c = small_discharge_case();
   const auto dir = std::filesystem::temp_directory_path() / "siloflow_checkpoint_mismatch";
   std::filesystem::remove_all(dir);
   RunControl control{dir / "run.ckpt", false, 0, nullptr, 1.0};

@@ -7,21 +7,12 @@
 
 #include "dem/discharge_run.hpp"
 #include "dem/fill.hpp"
+#include "dem_test_support.hpp"
 
 namespace silo::dem {
 namespace {
 
-Case small_silo() {  // as the checkpoint test's: ~320 grains, two drift chunks
-  Case c;
-  c.silo.width = 20;
-  c.silo.orifice = 8;
-  c.silo.fill_height = 15;
-  c.dem.settle_time = 20;
-  c.dem.transient_time = 4;
-  c.dem.average_time = 6;
-  c.dem.block_time = 1.5;
-  return c;
-}
+using silo::dem::testing::small_discharge_case;
 
 void expect_same_state(const SiloSystem& a, const SiloSystem& b, const char* what) {
   const Particles &p = a.particles(), &q = b.particles();
@@ -42,7 +33,7 @@ void expect_same_state(const SiloSystem& a, const SiloSystem& b, const char* wha
 }
 
 TEST(ThreadsPerRun, ADischargingSiloFollowsTheSerialTrajectoryBitForBit) {
-  Case c = small_silo();
+  Case c = small_discharge_case();
   c.silo.fill_height = 30;  // ~650 grains: three drift chunks
   const std::uint64_t seed = run_seed(c.dem.seed, 0);
   SiloSystem start(c, loose_fill(c, seed), seed);
@@ -83,7 +74,7 @@ TEST(ThreadsPerRun, ADischargingSiloFollowsTheSerialTrajectoryBitForBit) {
 }
 
 TEST(ThreadsPerRun, AWholeRunGivesTheSerialResultBitForBit) {
-  const Case c = small_silo();
+  const Case c = small_discharge_case();
   const RunResult reference = run_discharge(c, 0, nullptr);
   RunControl control;
   control.threads = 2;
