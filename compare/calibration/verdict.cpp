@@ -114,7 +114,24 @@ std::vector<VerdictRun> find_verdict_runs(const fs::path& dir, const std::vector
         start_params[p.value("key", "")] = p["start"];
       }
       const std::string start_from = j.value("start_from", "");
-      if (j.contains("start") && start_from.find("the case's") == std::string::npos) {
+      const bool from_case = start_from.find("the case's") != std::string::npos;
+      // A start from the case's parameters is the model's literature run, listed unless the points'
+      // own continuum/ already is one of the same model (a sweep run with continuum = false has none).
+      const bool case_run_listed = std::any_of(runs.begin(), runs.end(), [&](const VerdictRun& r) {
+        return r.kind == "case" && r.model == model;
+      });
+      if (j.contains("start") && from_case && !case_run_listed) {
+        VerdictRun r;
+        r.kind = "case";
+        r.model = model;
+        r.label = model + " (case parameters: the discharge calibration's start)";
+        r.parameters = start_params;
+        r.fixed = fixed;
+        r.source = f.string() + " start (" + start_from + ")";
+        r.point_summaries = evaluation_summaries(j["start"], j["start"], point_dirs);
+        runs.push_back(std::move(r));
+      }
+      if (j.contains("start") && !from_case) {
         VerdictRun r;
         r.kind = "cells";
         r.model = model;

@@ -111,3 +111,37 @@ TEST(Verdict, RunsCarryTheirModelCurvesAndFixedKeys) {
   EXPECT_TRUE(verdict_json(pts, runs)["runs"][1]["curves"].is_null());
   fs::remove_all(root);
 }
+
+// A discharge calibration that started from the case's parameters: its start is the model's
+// case-parameter run when the points have no continuum/ of that model (a sweep made with
+// continuum = false), and is not listed twice when they have one.
+TEST(Verdict, ACalibrationStartedFromTheCaseGivesTheModelsCaseRunOnce) {
+  const fs::path root = fs::temp_directory_path() / "siloflow_verdict_case_start_test";
+  fs::remove_all(root);
+  const std::vector<fs::path> pts = {point(root, 9, 27.0, 0.3, 19.0)};
+  fs::create_directories(root / "calibration" / "nonlocal");
+  nlohmann::json dj = {{"model", "nonlocal"}, {"start_from", "the case's [rheology] (D9)"},
+                       {"parameters", {{{"key", "rheology.nonlocal_A"}, {"value", 0.13}, {"start", 0.48}}}},
+                       {"start", {{"points", {{{"point", "D9"}, {"value", {{"mass_flow_rate", 26.2}}}}}}}},
+                       {"final", {{"points", {{{"point", "D9"}, {"value", {{"mass_flow_rate", 27.1}}}}}}}}};
+  std::ofstream(root / "calibration" / "nonlocal" / "discharge.json") << dj.dump();
+  auto runs = find_verdict_runs(root, pts);
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[0].kind, "case");
+  EXPECT_EQ(runs[0].model, "nonlocal");
+  EXPECT_NE(runs[0].label.find("case parameters"), std::string::npos) << runs[0].label;
+  EXPECT_DOUBLE_EQ(runs[0].parameters.at("rheology.nonlocal_A").get<double>(), 0.48);
+  EXPECT_DOUBLE_EQ(runs[0].point_summaries[0].at("mass_flow_rate").get<double>(), 26.2);
+  EXPECT_EQ(runs[1].kind, "discharge");
+  EXPECT_DOUBLE_EQ(runs[1].point_summaries[0].at("mass_flow_rate").get<double>(), 27.1);
+  // The point's own nonlocal continuum/ is the case run: the calibration's start is not added.
+  std::ofstream(pts[0] / "case.toml", std::ios::app) << "\n[rheology]\nmodel = \"nonlocal\"\n";
+  fs::create_directories(pts[0] / "continuum");
+  std::ofstream(pts[0] / "continuum" / "summary.json") << cont(26.3, 0.5, 23.0, 0.2).dump();
+  runs = find_verdict_runs(root, pts);
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[0].kind, "case");
+  EXPECT_EQ(runs[0].source, "POINT/continuum/summary.json");
+  EXPECT_EQ(runs[1].kind, "discharge");
+  fs::remove_all(root);
+}
