@@ -29,13 +29,24 @@ struct NeighborList {
   // Sorts `p` by cell (permuting every per-grain array) and rebuilds the list.
   // x in [x_min, x_max] is the silo interior; grains below wall_band_y + radius + skin are near
   // the base. Parked grains must have been reinserted before a rebuild.
+  // Called by every thread t of an OpenMP team of nt (SiloSystem::step), it shares the work out:
+  // the permutation over grain ranges, the pair search over bands of cell rows, each band's pairs
+  // into its own buffer, concatenated in band order, so the list is the serial one (orphaned
+  // worksharing: with nt = 1 outside a parallel region it runs serially).
   void rebuild(Particles& p, const ContactLaw& law, double skin, double x_min, double x_max,
-               double wall_band_y);
+               double wall_band_y, int t = 0, int nt = 1);
 
  private:
+  struct Band {  // the pairs and near-wall grains of a band of cell rows
+    std::vector<std::uint32_t> partner, first, near_wall, ends;  // ends: start[i + 1] - band offset
+    std::vector<double> eta;
+  };
   std::vector<std::uint32_t> cell_of_, cell_start_, order_;
   std::vector<double> scratch_;
   std::vector<std::int64_t> scratch_id_;
+  std::vector<Band> bands_;
+  std::size_t ncx_ = 0, ncy_ = 0;
+  double cell_w_ = 0, reach_ = 0, y_lo_ = 0;
 };
 
 }  // namespace silo::dem

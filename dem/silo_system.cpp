@@ -208,21 +208,32 @@ void SiloSystem::step() {
             if (p_.y[i] < kExitDepth && p_.y[i] > 0.5 * kParkedY) park(i);
         }
         const bool park_expired = !parked_.empty() && steps_ - first_park_step_ >= kMaxParkSteps;
-        if (rebuild_due_ || park_expired || d.max_d2 > 0.25 * skin_ * skin_) rebuild();
-        size_pair_arrays();
+        rebuilding_ = rebuild_due_ || park_expired || d.max_d2 > 0.25 * skin_ * skin_;
+        if (rebuilding_) prepare_rebuild();
       } catch (...) {
         failure = std::current_exception();
       }
     }
+    // The list itself by the whole team (every thread sees the same flags after the single).
+    if (!failure && rebuilding_) {
+      list_.rebuild(p_, pair_law_, skin_, -geometry_.half_width(), geometry_.half_width(), 0.0, t, nt);
+#pragma omp single
+      {
+        rebuild_due_ = false;
+        size_pair_arrays();
+      }
+    }
     if (!failure) {
-      if (record_next_) force_pass<true>(t, nt);
-      else force_pass<false>(t, nt);
-      // The grain ranges of the first half kick: a rebuild re-sorted the grains, not their count.
+      // The thread's forces, sums and walls on the grains of its half kicks (a rebuild re-sorted
+      // the grains, not their count), so its second half kick needs no barrier before it.
+      if (record_next_) force_pass<true>(t, nt, g0, g1);
+      else force_pass<false>(t, nt, g0, g1);
       half_kick(g1 - g0, h, p_.vx.data() + g0, p_.vy.data() + g0, p_.omega.data() + g0, p_.fx.data() + g0,
                 p_.fy.data() + g0, p_.torque.data() + g0, p_.inv_mass.data() + g0, p_.inv_inertia.data() + g0);
     }
   }
   if (failure) std::rethrow_exception(failure);
+  if (threads_ > 1) sum_wall_loads();
 }
 
 // A parked grain sits far outside the silo, at rest and out of every contact, until reinserted.
@@ -291,10 +302,16 @@ double pile_surface(const Particles& p, double width) {
 }
 
 void SiloSystem::rebuild() {
-  surface_ = pile_surface(p_, geometry_.width);
-  reinsert_parked();
+  prepare_rebuild();
   list_.rebuild(p_, pair_law_, skin_, -geometry_.half_width(), geometry_.half_width(), 0.0);
   rebuild_due_ = false;
+  size_pair_arrays();
+}
+
+// What comes before a list rebuild, on one thread: the pile surface and the parked grains' return.
+void SiloSystem::prepare_rebuild() {
+  surface_ = pile_surface(p_, geometry_.width);
+  reinsert_parked();
 }
 
 // Pair forces in two passes over the half list (dem/pair_kernel.hpp): the vectorised per-pair
@@ -304,7 +321,7 @@ void SiloSystem::rebuild() {
 template <bool kRecord>
 void SiloSystem::compute_forces() {
   size_pair_arrays();
-  force_pass<kRecord>(0, 1);
+  force_pass<kRecord>(0, 1, 0, p_.size());
 }
 
 void SiloSystem::size_pair_arrays() {
@@ -312,14 +329,16 @@ void SiloSystem::size_pair_arrays() {
   pair_fx_.resize(pairs);
   pair_fy_.resize(pairs);
   pair_ft_.resize(pairs);
+  wall_parts_.resize(4 * list_.near_wall.size());
 }
 
 // Orphaned worksharing: called inside step()'s parallel region by every thread of its team, the
 // single and barrier constructs bind to that team; called outside one (nt = 1), they are no-ops.
-// The per-pair arrays must have the list's size (size_pair_arrays).
+// The per-pair arrays must have the list's size (size_pair_arrays). Grains [i0, i1) are this
+// thread's: their sums and walls are its work, and nobody else's.
 template <bool kRecord>
-void SiloSystem::force_pass(int t, int nt) {
-  const std::size_t pairs = list_.pairs(), n = p_.size();
+void SiloSystem::force_pass(int t, int nt, std::size_t i0, std::size_t i1) {
+  const std::size_t pairs = list_.pairs();
   const auto [k0, k1] = share(pairs, t, nt);
   const PairKernelInput in{p_.x.data(),        p_.y.data(),           p_.vx.data(),
                            p_.vy.data(),       p_.omega.data(),       p_.radius.data(),
@@ -327,59 +346,70 @@ void SiloSystem::force_pass(int t, int nt) {
                            k1 - k0,            pair_law_};
   pair_forces(kernel_, in, {pair_fx_.data() + k0, pair_fy_.data() + k0, pair_ft_.data() + k0});
 #pragma omp barrier
-  const auto [i0, i1] = share(n, t, nt);
   const PairSumInput sum{i1 - i0,           p_.mass.data() + i0,        p_.radius.data() + i0,
                          gravity_x_,          gravity_y_,                 list_.start.data() + i0,
                          list_.in_start.data() + i0, list_.in_pair.data(), pair_fx_.data(),
                          pair_fy_.data(),     pair_ft_.data()};
   sum_pair_forces(sum, p_.fx.data() + i0, p_.fy.data() + i0, p_.torque.data() + i0);
+  if constexpr (kRecord) {
+    // A recorded step (once per field sample): the records in list order, on one thread.
 #pragma omp barrier
 #pragma omp single
-  {
-    if constexpr (kRecord) {
+    {
       pair_records_.clear();
       for (std::size_t k = 0; k < pairs; ++k)
         if (pair_fx_[k] != 0 || pair_fy_[k] != 0)
           pair_records_.push_back({list_.first[k], list_.partner[k], pair_fx_[k], pair_fy_[k]});
+      wall_records_.clear();
+      wall_forces<true>(0, list_.near_wall.size());
     }
-    wall_forces<kRecord>();
+  } else {
+    // Each thread's own grains' walls, right after their sums (the same per grain as serially).
+    const auto& near = list_.near_wall;
+    const auto e0 = static_cast<std::size_t>(std::lower_bound(near.begin(), near.end(), i0) - near.begin());
+    const auto e1 = static_cast<std::size_t>(std::lower_bound(near.begin(), near.end(), i1) - near.begin());
+    wall_forces<false>(e0, e1);
   }
+  if (nt == 1) sum_wall_loads();  // else after the team has joined (step)
 }
 
 template void SiloSystem::compute_forces<true>();
 template void SiloSystem::compute_forces<false>();
 
 // Wall contacts of the grains near a wall: the same law with m_eff = m_i. n points from the wall
-// (or corner) into the grain, t = (-n_y, n_x); the wall is at rest.
+// (or corner) into the grain, t = (-n_y, n_x); the wall is at rest. Entries [e0, e1) of the list's
+// near_wall (sorted by grain, so a thread's grains are a contiguous run of it): each adds its
+// contacts to its own grain and keeps its vertical loads in wall_parts_ (left side, right side,
+// base, corner), which sum_wall_loads adds up in list order (the order of one thread).
 template <bool kRecord>
-void SiloSystem::wall_forces() {
-  loads_ = {};
-  if constexpr (kRecord) wall_records_.clear();
+void SiloSystem::wall_forces(std::size_t e0, std::size_t e1) {
   const double half = geometry_.half_width(), half_d = geometry_.half_orifice();
   const bool closed = geometry_.closed;
-  auto apply = [&](std::uint32_t i, double delta, double nx, double ny, double& load,
-                   WallKind kind) {
-    const double vn = p_.vx[i] * nx + p_.vy[i] * ny;
-    const double vt = -p_.vx[i] * ny + p_.vy[i] * nx - p_.radius[i] * p_.omega[i];
-    const ContactForce f = contact_force(wall_law_, delta, vn, vt, p_.wall_eta[i]);
-    const double fcx = f.fn * nx - f.ft * ny, fcy = f.fn * ny + f.ft * nx;
-    p_.fx[i] += fcx;
-    p_.fy[i] += fcy;
-    p_.torque[i] -= p_.radius[i] * f.ft;
-    load += fcy;
-    if constexpr (kRecord) {
-      // The contact point lies on the wall, a distance r - delta from the centre along -n.
-      const double reach = p_.radius[i] - delta;
-      wall_records_.push_back({i, kind, p_.x[i] - reach * nx, p_.y[i] - reach * ny, fcx, fcy});
-    }
-  };
-  for (const std::uint32_t i : list_.near_wall) {
+  for (std::size_t e = e0; e < e1; ++e) {
+    const std::uint32_t i = list_.near_wall[e];
+    double* load = &wall_parts_[4 * e];
+    load[0] = load[1] = load[2] = load[3] = 0.0;
+    auto apply = [&](double delta, double nx, double ny, double& into, WallKind kind) {
+      const double vn = p_.vx[i] * nx + p_.vy[i] * ny;
+      const double vt = -p_.vx[i] * ny + p_.vy[i] * nx - p_.radius[i] * p_.omega[i];
+      const ContactForce f = contact_force(wall_law_, delta, vn, vt, p_.wall_eta[i]);
+      const double fcx = f.fn * nx - f.ft * ny, fcy = f.fn * ny + f.ft * nx;
+      p_.fx[i] += fcx;
+      p_.fy[i] += fcy;
+      p_.torque[i] -= p_.radius[i] * f.ft;
+      into = fcy;
+      if constexpr (kRecord) {
+        // The contact point lies on the wall, a distance r - delta from the centre along -n.
+        const double reach = p_.radius[i] - delta;
+        wall_records_.push_back({i, kind, p_.x[i] - reach * nx, p_.y[i] - reach * ny, fcx, fcy});
+      }
+    };
     const double xi = p_.x[i], yi = p_.y[i], ri = p_.radius[i];
     if (yi < 0.5 * kParkedY) continue;  // parked since the list was built: out of the silo
-    if (const double d = ri - (xi + half); d > 0) apply(i, d, 1, 0, loads_.side_fy, WallKind::side);
-    if (const double d = ri - (half - xi); d > 0) apply(i, d, -1, 0, loads_.side_fy, WallKind::side);
+    if (const double d = ri - (xi + half); d > 0) apply(d, 1, 0, load[0], WallKind::side);
+    if (const double d = ri - (half - xi); d > 0) apply(d, -1, 0, load[1], WallKind::side);
     if (closed || (std::fabs(xi) >= half_d && yi > 0)) {
-      if (const double d = ri - yi; d > 0 && yi > 0) apply(i, d, 0, 1, loads_.base_fy, WallKind::base);
+      if (const double d = ri - yi; d > 0 && yi > 0) apply(d, 0, 1, load[2], WallKind::base);
       continue;
     }
     // Open orifice: the nearest point of the base is one of the corners (+-D/2, 0).
@@ -388,8 +418,20 @@ void SiloSystem::wall_forces() {
     const double d2 = dx * dx + dy * dy;
     if (d2 < ri * ri && d2 > 0) {
       const double dist = std::sqrt(d2);
-      apply(i, ri - dist, dx / dist, dy / dist, loads_.corner_fy, WallKind::corner);
+      apply(ri - dist, dx / dist, dy / dist, load[3], WallKind::corner);
     }
+  }
+}
+
+// The walls' loads in near_wall order, a contact at a time (an absent contact adds +0).
+void SiloSystem::sum_wall_loads() {
+  loads_ = {};
+  for (std::size_t e = 0; e < list_.near_wall.size(); ++e) {
+    const double* load = &wall_parts_[4 * e];
+    loads_.side_fy += load[0];
+    loads_.side_fy += load[1];
+    loads_.base_fy += load[2];
+    loads_.corner_fy += load[3];
   }
 }
 

@@ -115,7 +115,8 @@ class SiloSystem {
   // the silo). Every per-pair and per-grain value is computed by the same code in the same order
   // whatever the count, and the drift's reductions are taken over fixed chunks of kDriftChunk
   // grains summed in chunk order, so T threads give the serial trajectory and outflow bit for bit
-  // (tested). The neighbour-list rebuild, parking and the walls stay on one thread.
+  // (tested). The neighbour-list rebuild and parking stay on one thread; each thread does the walls
+// of its own grains.
   void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
   int threads() const { return threads_; }
   static constexpr std::size_t kDriftChunk = 256;
@@ -133,15 +134,18 @@ class SiloSystem {
   template <bool kRecord>
   void compute_forces();
   void compute_forces() { compute_forces<false>(); }
-  // The force evaluation by thread t of a team of nt (nt = 1 outside a parallel region).
+  // The force evaluation by thread t of a team of nt (nt = 1 outside a parallel region), which
+  // sums the forces of grains [i0, i1) (the team's ranges cover every grain once).
   template <bool kRecord>
-  void force_pass(int t, int nt);
+  void force_pass(int t, int nt, std::size_t i0, std::size_t i1);
   void size_pair_arrays();  // pair_fx_, pair_fy_, pair_ft_ to the list's pairs
   template <bool kRecord>
-  void wall_forces();
+  void wall_forces(std::size_t e0, std::size_t e1);
+  void sum_wall_loads();
   void park(std::size_t i);
   void reinsert_parked();
   void rebuild();
+  void prepare_rebuild();
 
   Particles p_;
   SiloGeometry geometry_;
@@ -149,7 +153,9 @@ class SiloSystem {
   NeighborList list_;
   KernelVariant kernel_ = default_kernel_variant();
   int threads_ = 1;
+  bool rebuilding_ = false;          // this step rebuilds the list (set by one thread of the team)
   std::vector<double> drift_parts_;  // per drift chunk: max d2, crossed mass, lowest centre
+  std::vector<double> wall_parts_;   // per near_wall entry: fy of left, right side, base, corner
   std::vector<double> pair_fx_, pair_fy_, pair_ft_;  // per listed pair (dem/pair_kernel.hpp)
   WallLoads loads_;
   double dt_, skin_;
