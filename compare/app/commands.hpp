@@ -27,6 +27,7 @@ struct SweepArgs {
   std::string file, out;
   std::vector<std::string> overrides;  // --set, applied to every point after the sweep's own set
   int jobs = 1;                        // DEM runs at once on this process (threads of one rank)
+  int threads_per_run = 1;             // threads inside each of those runs (--threads-per-run)
   bool report = true;
   bool dry_run = false;                // validate and list the points, run nothing, write nothing
   int dry_run_ranks = 0;               // -np P: the ranks the dry run spreads the DEM runs over

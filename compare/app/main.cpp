@@ -309,6 +309,9 @@ int main(int argc, char** argv) {
   sweep_cmd->add_option("--out", sweep_args.out, "sweep directory (default out/<sweep file stem>)");
   sweep_cmd->add_option("--jobs,-j", sweep_args.jobs, "DEM runs at once on this process (per MPI rank)")
       ->check(CLI::PositiveNumber);
+  sweep_cmd->add_option("--threads-per-run", sweep_args.threads_per_run,
+                        "threads inside each DEM run (the result is the same bit for bit)")
+      ->check(CLI::PositiveNumber);
   sweep_cmd->add_option("--set", sweep_args.overrides, "override a case key of every point: section.key=value");
   sweep_cmd->add_flag("--dry-run", sweep_args.dry_run,
                       "validate the sweep, list its points (with their varied values) and the assignment of its "

@@ -180,12 +180,13 @@ std::vector<silo::SweepRunTask> pending_dem_runs(const silo::SweepSpec& spec, co
 }
 
 void run_dem_task(const silo::SweepSpec& spec, const silo::SweepRunTask& t, const fs::path& sweep_dir,
-                  const Session& s, silo::Progress* progress, Log& log) {
+                  const Session& s, int threads_per_run, silo::Progress* progress, Log& log) {
   const auto& p = spec.points[t.point];
   const std::string what = label(p) + ": DEM run " + std::to_string(t.run + 1) + "/" + std::to_string(p.c.dem.runs);
   log.line(what + " started" + on_rank(s));
   const auto t0 = std::chrono::steady_clock::now();
-  const silo::dem::EnsembleControl control{sweep_dir / p.dir, true, p.c.dem.checkpoint_interval, s.stop, 0, 1};
+  const silo::dem::EnsembleControl control{sweep_dir / p.dir, true, p.c.dem.checkpoint_interval, s.stop, 0, 1,
+                                           threads_per_run};
   silo::dem::run_into(p.c, t.run, progress, control);
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log.line(what + " done in " + silo::format_duration(sec) + on_rank(s));
@@ -243,7 +244,7 @@ void run_points(const silo::SweepSpec& spec, const fs::path& sweep_dir, const Sw
     for (std::size_t i = next++; i < dem_pending.size(); i = next++) {
       if (failed() || (s.stop && s.stop->load())) return;
       try {
-        run_dem_task(spec, dem_pending[i], sweep_dir, s, show_progress ? &progress : nullptr, log);
+        run_dem_task(spec, dem_pending[i], sweep_dir, s, a.threads_per_run, show_progress ? &progress : nullptr, log);
       } catch (...) {
         fail(std::current_exception());
         return;
