@@ -25,9 +25,9 @@
 #include <petscksp.h>
 
 #include "continuum/anderson.hpp"
-#include "continuum/stall_detector.hpp"
 #include "continuum/fluidity.hpp"
 #include "continuum/mac_grid.hpp"
+#include "continuum/stall_detector.hpp"
 #include "continuum/viscous_tangent.hpp"
 
 namespace silo::continuum {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <ctime>
+#include <optional>
 #include <time.h>  // clock_gettime (POSIX)
 #include <thread>
 
@@ -74,7 +75,8 @@ nlohmann::json bench_silo(const BenchSilo& b, const BenchOptions& o, Progress* p
   // Copies of the discharging silo for the all-cores run, taken before the one-core window.
   std::vector<SiloSystem> copies(all_cores > 1 ? all_cores : 0, s);
   // And one copy for one run on every core (SiloSystem::set_threads).
-  std::vector<SiloSystem> threaded(all_cores > 1 ? 1 : 0, s);
+  std::optional<SiloSystem> threaded;
+  if (all_cores > 1) threaded.emplace(s);
   const Timed t = time_steps(s, steps);
   const double n = static_cast<double>(s.particles().size());
   const double particle_steps = n * static_cast<double>(t.steps);
@@ -111,10 +113,10 @@ nlohmann::json bench_silo(const BenchSilo& b, const BenchOptions& o, Progress* p
                       {"particle_steps_per_second",
                        particle_steps * static_cast<double>(copies.size()) / wall}};
   }
-  if (!threaded.empty()) {
+  if (threaded) {
     // One run on every core: wall clock (the team's CPU time is spread over its threads), the
     // speed-up over the one-core run above, and whether it reached the same state bit for bit.
-    SiloSystem& r = threaded.front();
+    SiloSystem& r = *threaded;
     r.set_threads(static_cast<int>(all_cores));
     const Timed tt = time_steps(r, steps);
     const Particles &pa = s.particles(), &pb = r.particles();

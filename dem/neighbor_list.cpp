@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "dem/thread_share.hpp"
+
 namespace silo::dem {
 
 void NeighborList::rebuild(Particles& p, const ContactLaw& law, double skin, double x_min,
@@ -45,8 +47,7 @@ void NeighborList::rebuild(Particles& p, const ContactLaw& law, double skin, dou
     bands_.resize(static_cast<std::size_t>(nt));
   }
   // Permute every array (grain ranges per thread; each array's swap once all are copied).
-  const auto T = static_cast<std::size_t>(nt), me = static_cast<std::size_t>(t);
-  const std::size_t k0 = n * me / T, k1 = n * (me + 1) / T;
+  const auto [k0, k1] = thread_share(n, t, nt);
   for (auto* array : p.real_arrays()) {
     for (std::size_t k = k0; k < k1; ++k) scratch_[k] = (*array)[order_[k]];
 #pragma omp barrier
@@ -65,14 +66,14 @@ void NeighborList::rebuild(Particles& p, const ContactLaw& law, double skin, dou
 
   // Half stencil: own cell (j > i) and the cells east, north-west, north and north-east. This
   // thread's band of cell rows, into its own buffers.
-  Band& band = bands_[me];
+  Band& band = bands_[static_cast<std::size_t>(t)];
   band.partner.clear();
   band.first.clear();
   band.eta.clear();
   band.near_wall.clear();
   band.ends.clear();
   const std::size_t ncx = ncx_, ncy = ncy_;
-  const std::size_t row0 = ncy * me / T, row1 = ncy * (me + 1) / T;
+  const auto [row0, row1] = thread_share(ncy, t, nt);
   const int stencil[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
   for (std::size_t cy = row0; cy < row1; ++cy) {
     for (std::size_t cx = 0; cx < ncx; ++cx) {

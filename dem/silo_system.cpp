@@ -4,11 +4,12 @@
 #include <cmath>
 #include <exception>
 #include <numbers>
-#include <utility>
-
-#include <omp.h>
 #include <sstream>
 #include <stdexcept>
+
+#include <omp.h>
+
+#include "dem/thread_share.hpp"
 
 namespace silo::dem {
 
@@ -154,13 +155,6 @@ DriftSummary drift(std::size_t n, double dt, double* __restrict x, double* __res
   return {max_d2, crossed, lowest};
 }
 
-
-// [lo, hi) of `count` items for thread t of nt: contiguous, in thread order.
-std::pair<std::size_t, std::size_t> share(std::size_t count, int t, int nt) {
-  const auto T = static_cast<std::size_t>(nt), k = static_cast<std::size_t>(t);
-  return {count * k / T, count * (k + 1) / T};
-}
-
 }  // namespace
 
 // Velocity Verlet: half kick, drift, forces at the new positions (with the half-step velocities
@@ -177,10 +171,13 @@ void SiloSystem::step() {
 #pragma omp parallel num_threads(threads_) if (threads_ > 1)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-    const auto [c0, c1] = share(chunks, t, nt);
+    const auto [c0, c1] = thread_share(chunks, t, nt);
     const std::size_t g0 = std::min(n, c0 * kDriftChunk), g1 = std::min(n, c1 * kDriftChunk);
-    half_kick(g1 - g0, h, p_.vx.data() + g0, p_.vy.data() + g0, p_.omega.data() + g0, p_.fx.data() + g0,
-              p_.fy.data() + g0, p_.torque.data() + g0, p_.inv_mass.data() + g0, p_.inv_inertia.data() + g0);
+    auto kick = [&] {
+      half_kick(g1 - g0, h, p_.vx.data() + g0, p_.vy.data() + g0, p_.omega.data() + g0, p_.fx.data() + g0,
+                p_.fy.data() + g0, p_.torque.data() + g0, p_.inv_mass.data() + g0, p_.inv_inertia.data() + g0);
+    };
+    kick();
     for (std::size_t c = c0; c < c1; ++c) {
       const std::size_t a = c * kDriftChunk, b = std::min(n, a + kDriftChunk);
       const DriftSummary d = drift(b - a, dt_, p_.x.data() + a, p_.y.data() + a, p_.vx.data() + a,
@@ -215,25 +212,17 @@ void SiloSystem::step() {
       }
     }
     // The list itself by the whole team (every thread sees the same flags after the single).
-    if (!failure && rebuilding_) {
-      list_.rebuild(p_, pair_law_, skin_, -geometry_.half_width(), geometry_.half_width(), 0.0, t, nt);
-#pragma omp single
-      {
-        rebuild_due_ = false;
-        size_pair_arrays();
-      }
-    }
+    if (!failure && rebuilding_) rebuild_list(t, nt);
     if (!failure) {
       // The thread's forces, sums and walls on the grains of its half kicks (a rebuild re-sorted
       // the grains, not their count), so its second half kick needs no barrier before it.
       if (record_next_) force_pass<true>(t, nt, g0, g1);
       else force_pass<false>(t, nt, g0, g1);
-      half_kick(g1 - g0, h, p_.vx.data() + g0, p_.vy.data() + g0, p_.omega.data() + g0, p_.fx.data() + g0,
-                p_.fy.data() + g0, p_.torque.data() + g0, p_.inv_mass.data() + g0, p_.inv_inertia.data() + g0);
+      kick();
     }
   }
   if (failure) std::rethrow_exception(failure);
-  if (threads_ > 1) sum_wall_loads();
+  sum_wall_loads();
 }
 
 // A parked grain sits far outside the silo, at rest and out of every contact, until reinserted.
@@ -303,9 +292,17 @@ double pile_surface(const Particles& p, double width) {
 
 void SiloSystem::rebuild() {
   prepare_rebuild();
-  list_.rebuild(p_, pair_law_, skin_, -geometry_.half_width(), geometry_.half_width(), 0.0);
-  rebuild_due_ = false;
-  size_pair_arrays();
+  rebuild_list(0, 1);
+}
+
+// The neighbour list (by every thread of a team, or by one with nt = 1) and the arrays sized to it.
+void SiloSystem::rebuild_list(int t, int nt) {
+  list_.rebuild(p_, pair_law_, skin_, -geometry_.half_width(), geometry_.half_width(), 0.0, t, nt);
+#pragma omp single
+  {
+    rebuild_due_ = false;
+    size_pair_arrays();
+  }
 }
 
 // What comes before a list rebuild, on one thread: the pile surface and the parked grains' return.
@@ -322,6 +319,7 @@ template <bool kRecord>
 void SiloSystem::compute_forces() {
   size_pair_arrays();
   force_pass<kRecord>(0, 1, 0, p_.size());
+  sum_wall_loads();
 }
 
 void SiloSystem::size_pair_arrays() {
@@ -335,11 +333,12 @@ void SiloSystem::size_pair_arrays() {
 // Orphaned worksharing: called inside step()'s parallel region by every thread of its team, the
 // single and barrier constructs bind to that team; called outside one (nt = 1), they are no-ops.
 // The per-pair arrays must have the list's size (size_pair_arrays). Grains [i0, i1) are this
-// thread's: their sums and walls are its work, and nobody else's.
+// thread's: their sums and walls are its work, and nobody else's. The walls' loads are left in
+// wall_parts_ for sum_wall_loads (after the team has joined).
 template <bool kRecord>
 void SiloSystem::force_pass(int t, int nt, std::size_t i0, std::size_t i1) {
   const std::size_t pairs = list_.pairs();
-  const auto [k0, k1] = share(pairs, t, nt);
+  const auto [k0, k1] = thread_share(pairs, t, nt);
   const PairKernelInput in{p_.x.data(),        p_.y.data(),           p_.vx.data(),
                            p_.vy.data(),       p_.omega.data(),       p_.radius.data(),
                            list_.first.data() + k0, list_.partner.data() + k0, list_.pair_eta.data() + k0,
@@ -370,7 +369,6 @@ void SiloSystem::force_pass(int t, int nt, std::size_t i0, std::size_t i1) {
     const auto e1 = static_cast<std::size_t>(std::lower_bound(near.begin(), near.end(), i1) - near.begin());
     wall_forces<false>(e0, e1);
   }
-  if (nt == 1) sum_wall_loads();  // else after the team has joined (step)
 }
 
 template void SiloSystem::compute_forces<true>();

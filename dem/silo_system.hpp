@@ -115,8 +115,8 @@ class SiloSystem {
   // the silo). Every per-pair and per-grain value is computed by the same code in the same order
   // whatever the count, and the drift's reductions are taken over fixed chunks of kDriftChunk
   // grains summed in chunk order, so T threads give the serial trajectory and outflow bit for bit
-  // (tested). The neighbour-list rebuild and parking stay on one thread; each thread does the walls
-// of its own grains.
+  // (tested). The team rebuilds the neighbour list; parking and reinsertion stay on one thread;
+  // each thread does the walls of its own grains.
   void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
   int threads() const { return threads_; }
   static constexpr std::size_t kDriftChunk = 256;
@@ -138,7 +138,7 @@ class SiloSystem {
   // sums the forces of grains [i0, i1) (the team's ranges cover every grain once).
   template <bool kRecord>
   void force_pass(int t, int nt, std::size_t i0, std::size_t i1);
-  void size_pair_arrays();  // pair_fx_, pair_fy_, pair_ft_ to the list's pairs
+  void size_pair_arrays();  // pair_fx_, pair_fy_, pair_ft_ and wall_parts_ to the list's sizes
   template <bool kRecord>
   void wall_forces(std::size_t e0, std::size_t e1);
   void sum_wall_loads();
@@ -146,6 +146,7 @@ class SiloSystem {
   void reinsert_parked();
   void rebuild();
   void prepare_rebuild();
+  void rebuild_list(int t, int nt);
 
   Particles p_;
   SiloGeometry geometry_;

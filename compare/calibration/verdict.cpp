@@ -120,22 +120,13 @@ std::vector<VerdictRun> find_verdict_runs(const fs::path& dir, const std::vector
       const bool case_run_listed = std::any_of(runs.begin(), runs.end(), [&](const VerdictRun& r) {
         return r.kind == "case" && r.model == model;
       });
-      if (j.contains("start") && from_case && !case_run_listed) {
+      if (j.contains("start") && !(from_case && case_run_listed)) {
         VerdictRun r;
-        r.kind = "case";
+        r.kind = from_case ? "case" : "cells";
         r.model = model;
-        r.label = model + " (case parameters: the discharge calibration's start)";
-        r.parameters = start_params;
-        r.fixed = fixed;
-        r.source = f.string() + " start (" + start_from + ")";
-        r.point_summaries = evaluation_summaries(j["start"], j["start"], point_dirs);
-        runs.push_back(std::move(r));
-      }
-      if (j.contains("start") && !from_case) {
-        VerdictRun r;
-        r.kind = "cells";
-        r.model = model;
-        r.label = model + (start_from.find("cell calibration") != std::string::npos ? " (cell-calibrated)" : " (start file)");
+        r.label = model + (from_case ? " (case parameters: the discharge calibration's start)"
+                           : start_from.find("cell calibration") != std::string::npos ? " (cell-calibrated)"
+                                                                                       : " (start file)");
         r.parameters = start_params;
         r.fixed = fixed;
         r.source = f.string() + " start (" + start_from + ")";

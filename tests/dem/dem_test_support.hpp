@@ -3,7 +3,10 @@
 
 #include <vector>
 
+#include <gtest/gtest.h>
+
 #include "compare/case/case.hpp"
+#include "dem/discharge_run.hpp"
 #include "dem/particles.hpp"
 #include "dem/silo_system.hpp"
 
@@ -21,6 +24,23 @@ inline Case small_discharge_case() {
   c.dem.average_time = 6;
   c.dem.block_time = 1.5;
   return c;
+}
+
+// Two runs of one case that must be the same bit for bit (a resumed or a threaded run against the
+// plain one): the flow rate and its samples, the packing, the counters and every field block.
+inline void expect_identical_runs(const RunResult& got, const RunResult& reference) {
+  EXPECT_EQ(got.mass_flow_rate, reference.mass_flow_rate);
+  EXPECT_EQ(got.sample_outflow_rate, reference.sample_outflow_rate);
+  EXPECT_EQ(got.phi0, reference.phi0);
+  EXPECT_EQ(got.steps, reference.steps);
+  EXPECT_EQ(got.reinserted, reference.reinserted);
+  EXPECT_EQ(got.neighbor_builds, reference.neighbor_builds);
+  ASSERT_EQ(got.field_blocks.size(), reference.field_blocks.size());
+  for (std::size_t b = 0; b < reference.field_blocks.size(); ++b) {
+    EXPECT_EQ(got.field_blocks[b].cells, reference.field_blocks[b].cells) << "block " << b;
+    EXPECT_EQ(got.field_blocks[b].base_fy, reference.field_blocks[b].base_fy) << "block " << b;
+    EXPECT_EQ(got.field_blocks[b].wall, reference.field_blocks[b].wall) << "block " << b;
+  }
 }
 
 struct GrainInit {

@@ -11,6 +11,7 @@
 namespace silo::dem {
 namespace {
 
+using silo::dem::testing::expect_identical_runs;
 using silo::dem::testing::small_discharge_case;
 
 TEST(Checkpoint, InterruptedAndResumedRunIsIdenticalToAnUninterruptedOne) {
@@ -45,18 +46,7 @@ TEST(Checkpoint, InterruptedAndResumedRunIsIdenticalToAnUninterruptedOne) {
     resumed = run_discharge(c, 0, nullptr, control);
   }
   EXPECT_EQ(interruptions, 3);
-  EXPECT_EQ(resumed.mass_flow_rate, reference.mass_flow_rate);
-  EXPECT_EQ(resumed.sample_outflow_rate, reference.sample_outflow_rate);
-  EXPECT_EQ(resumed.phi0, reference.phi0);
-  EXPECT_EQ(resumed.steps, reference.steps);
-  EXPECT_EQ(resumed.reinserted, reference.reinserted);
-  EXPECT_EQ(resumed.neighbor_builds, reference.neighbor_builds);
-  ASSERT_EQ(resumed.field_blocks.size(), reference.field_blocks.size());
-  for (std::size_t b = 0; b < reference.field_blocks.size(); ++b) {
-    EXPECT_EQ(resumed.field_blocks[b].cells, reference.field_blocks[b].cells) << "block " << b;
-    EXPECT_EQ(resumed.field_blocks[b].base_fy, reference.field_blocks[b].base_fy);
-    EXPECT_EQ(resumed.field_blocks[b].wall, reference.field_blocks[b].wall);
-  }
+  expect_identical_runs(resumed, reference);
   std::filesystem::remove_all(dir);
 }
 

@@ -12,6 +12,7 @@
 namespace silo::dem {
 namespace {
 
+using silo::dem::testing::expect_identical_runs;
 using silo::dem::testing::small_discharge_case;
 
 void expect_same_state(const SiloSystem& a, const SiloSystem& b, const char* what) {
@@ -46,16 +47,14 @@ TEST(ThreadsPerRun, ADischargingSiloFollowsTheSerialTrajectoryBitForBit) {
   two.set_threads(2);
   three.set_threads(3);
   ASSERT_EQ(three.threads(), 3);
-  const double outflow0 = serial.take_outflow_mass();
-  (void)two.take_outflow_mass();
-  (void)three.take_outflow_mass();
+  // The settling's outflow (none: the orifice was shut) is left out of the comparison below.
+  for (SiloSystem* sys : {&serial, &two, &three}) (void)sys->take_outflow_mass();
   // 3 sqrt(d/g) of discharge: grains leave, are parked and reinserted; the list is rebuilt.
   serial.advance(3.0);
   two.advance(3.0);
   three.advance(3.0);
   EXPECT_GT(serial.reinserted(), start.reinserted()) << "no grain left the silo: the test does not exercise parking";
   EXPECT_GT(serial.neighbors().builds, start.neighbors().builds + 5);
-  (void)outflow0;
   const double out1 = serial.take_outflow_mass(), out2 = two.take_outflow_mass(), out3 = three.take_outflow_mass();
   EXPECT_GT(out1, 0);
   EXPECT_EQ(out2, out1);
@@ -79,19 +78,8 @@ TEST(ThreadsPerRun, AWholeRunGivesTheSerialResultBitForBit) {
   RunControl control;
   control.threads = 2;
   const RunResult threaded = run_discharge(c, 0, nullptr, control);
-  EXPECT_EQ(threaded.mass_flow_rate, reference.mass_flow_rate);
-  EXPECT_EQ(threaded.sample_outflow_rate, reference.sample_outflow_rate);
-  EXPECT_EQ(threaded.phi0, reference.phi0);
   EXPECT_EQ(threaded.settle_time_used, reference.settle_time_used);
-  EXPECT_EQ(threaded.steps, reference.steps);
-  EXPECT_EQ(threaded.reinserted, reference.reinserted);
-  EXPECT_EQ(threaded.neighbor_builds, reference.neighbor_builds);
-  ASSERT_EQ(threaded.field_blocks.size(), reference.field_blocks.size());
-  for (std::size_t b = 0; b < reference.field_blocks.size(); ++b) {
-    EXPECT_EQ(threaded.field_blocks[b].cells, reference.field_blocks[b].cells) << "block " << b;
-    EXPECT_EQ(threaded.field_blocks[b].base_fy, reference.field_blocks[b].base_fy) << "block " << b;
-    EXPECT_EQ(threaded.field_blocks[b].wall, reference.field_blocks[b].wall) << "block " << b;
-  }
+  expect_identical_runs(threaded, reference);
 }
 
 }  // namespace
