@@ -9,6 +9,7 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -43,22 +44,64 @@ struct ContactLaw {
   }
 };
 
-struct ContactForce {
-  double fn;  // along n, the unit vector from the partner (or wall) to the grain
-  double ft;  // along t = (-n_y, n_x)
+template <class Real>
+struct ContactForceOf {
+  Real fn;  // along n, the unit vector from the partner (or wall) to the grain
+  Real ft;  // along t = (-n_y, n_x)
 };
+using ContactForce = ContactForceOf<double>;
+
+// The operations of the contact law for one contact (double) or for the lanes of a GCC vector of
+// doubles (the pair kernel's SIMD variants, dem/pair_kernel_*.cpp), with the same IEEE result per
+// lane: max and min as std::max / std::min define them (b > a ? b : a keeps a on ties and NaN),
+// fabs and copysign on the sign bit.
+namespace lanes {
+inline double max_of(double a, double b) { return std::max(a, b); }
+inline double min_of(double a, double b) { return std::min(a, b); }
+inline double abs_of(double a) { return std::fabs(a); }
+inline double copysign_of(double magnitude, double sign) { return std::copysign(magnitude, sign); }
+template <class V>
+inline V splat(double a) {
+  return V{} + a;  // a in every lane (+0.0 + a == a for every a but -0.0, which is not used)
+}
+template <>
+inline double splat<double>(double a) { return a; }
+
+template <class V>
+inline V max_of(V a, V b) { return b > a ? b : a; }
+template <class V>
+inline V min_of(V a, V b) { return b < a ? b : a; }
+template <class V>
+inline auto sign_bits() {
+  using Bits = decltype(V{} < V{});
+  return std::bit_cast<Bits>(-V{});
+}
+template <class V>
+inline V abs_of(V a) {
+  using Bits = decltype(a < a);
+  return std::bit_cast<V>(std::bit_cast<Bits>(a) & ~sign_bits<V>());
+}
+template <class V>
+inline V copysign_of(V magnitude, V sign) {
+  using Bits = decltype(sign < sign);
+  const Bits s = sign_bits<V>();
+  return std::bit_cast<V>((std::bit_cast<Bits>(magnitude) & ~s) | (std::bit_cast<Bits>(sign) & s));
+}
+}  // namespace lanes
 
 // delta: overlap; vn = (v_i - v_j).n; vt: slip of the contact point along t; eta: eta_n of the pair.
-// Always inlined: the pair kernel's variants (dem/pair_kernel_*.cpp) compile it for different
-// instruction sets, and an out-of-line copy shared between them could run on the wrong CPU.
-[[gnu::always_inline]] inline ContactForce contact_force(const ContactLaw& law, double delta, double vn, double vt,
-                                  double eta) {
+// Real is double, or a GCC vector of doubles (one contact per lane). Always inlined: the pair
+// kernel's variants (dem/pair_kernel_*.cpp) compile it for different instruction sets, and an
+// out-of-line copy shared between them could run on the wrong CPU.
+template <class Real>
+[[gnu::always_inline]] inline ContactForceOf<Real> contact_force(const ContactLaw& law, Real delta, Real vn, Real vt,
+                                                           Real eta) {
   // The clip as a max against a floor (0, or the lowest double: no clip) rather than a branch, so
   // the pair kernel's loop over contacts vectorises; the result is the same.
   const double floor = law.clip ? 0.0 : std::numeric_limits<double>::lowest();
-  const double fn = std::max(law.kn * delta - eta * vn, floor);
-  const double ft_dashpot = law.tangential_ratio * eta * std::fabs(vt);
-  const double ft = -std::copysign(std::min(ft_dashpot, law.mu * std::fabs(fn)), vt);
+  const Real fn = lanes::max_of(law.kn * delta - eta * vn, lanes::splat<Real>(floor));
+  const Real ft_dashpot = law.tangential_ratio * eta * lanes::abs_of(vt);
+  const Real ft = -lanes::copysign_of(lanes::min_of(ft_dashpot, law.mu * lanes::abs_of(fn)), vt);
   return {fn, ft};
 }
 

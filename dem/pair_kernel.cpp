@@ -51,6 +51,12 @@ void pair_forces(KernelVariant v, const PairKernelInput& in, const PairKernelOut
   }
 }
 
+void pack_grain_records(KernelVariant v, const GrainArrays& a, std::size_t i0, std::size_t i1,
+                        GrainRecord* records) {
+  if (v == KernelVariant::avx512) pack_grain_records_avx512(a, i0, i1, records);
+  else pack_grain_records_scalar(a, i0, i1, records);
+}
+
 // The order of the sums is that of the single scattering loop this kernel replaced (gravity, then
 // the pairs the grain is partner in, in list order, then the grain's own pairs summed from 0).
 void sum_pair_forces(const PairSumInput& in, double* __restrict fx, double* __restrict fy,

@@ -34,8 +34,27 @@ bool kernel_supported(KernelVariant v);  // the CPU can run it
 // names an unknown or unsupported one).
 KernelVariant default_kernel_variant();
 
+// The grain state the pair kernel reads, one 64-byte record (a cache line) per grain, packed from
+// Particles at the start of every force pass (pack_grain_records). A pair's two grains are then two
+// cache lines instead of twelve scattered doubles, and the AVX-512 variant loads eight records and
+// transposes them in registers instead of gathering each field (docs/performance.md).
+struct alignas(64) GrainRecord {
+  double x, y, vx, vy, omega, radius;
+  double unused[2];  // to 64 bytes (kept 0)
+};
+static_assert(sizeof(GrainRecord) == 64);
+
+struct GrainArrays {
+  const double *x, *y, *vx, *vy, *omega, *radius;
+};
+
+// records[i] = grain i's state for i in [i0, i1), by the variant's own code (the AVX-512 one
+// transposes eight grains at a time in registers); every variant writes the same records.
+void pack_grain_records(KernelVariant v, const GrainArrays& a, std::size_t i0, std::size_t i1,
+                        GrainRecord* records);
+
 struct PairKernelInput {
-  const double *x, *y, *vx, *vy, *omega, *radius;  // grain state
+  const GrainRecord* grains;                       // grain state (pack_grain_records)
   const std::uint32_t *first, *second;             // pair k = (first[k], second[k])
   const double* eta;                               // eta_n of each pair
   std::size_t pairs;
@@ -49,6 +68,8 @@ struct PairKernelOutput {
 void pair_forces(KernelVariant v, const PairKernelInput& in, const PairKernelOutput& out);
 
 // The variants themselves (one translation unit each).
+void pack_grain_records_scalar(const GrainArrays& a, std::size_t i0, std::size_t i1, GrainRecord* records);
+void pack_grain_records_avx512(const GrainArrays& a, std::size_t i0, std::size_t i1, GrainRecord* records);
 void pair_forces_scalar(const PairKernelInput& in, const PairKernelOutput& out);
 void pair_forces_avx2(const PairKernelInput& in, const PairKernelOutput& out);
 void pair_forces_avx512(const PairKernelInput& in, const PairKernelOutput& out);

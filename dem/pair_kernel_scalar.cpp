@@ -4,8 +4,12 @@
 
 namespace silo::dem {
 
+void pack_grain_records_scalar(const GrainArrays& a, std::size_t i0, std::size_t i1, GrainRecord* records) {
+  pack_loop(a, i0, i1, records);
+}
+
 void pair_forces_scalar(const PairKernelInput& in, const PairKernelOutput& out) {
-  pair_force_loop(in, out);
+  pair_force_loop(in, out, 0, in.pairs);
 }
 
 }  // namespace silo::dem

@@ -160,32 +160,33 @@ DriftSummary drift(std::size_t n, double dt, double* __restrict x, double* __res
 // Velocity Verlet: half kick, drift, forces at the new positions (with the half-step velocities
 // in the dashpots), half kick. The drift also tracks the largest displacement since the last
 // list build, the mass crossing y = 0 and grains that have left, so the state is read once.
-// With threads_ > 1 one OpenMP team runs the step (set_threads): the grain loops on whole drift
-// chunks per thread, the pairs in contiguous ranges; the bookkeeping and the rebuild on one thread.
+// The grain loops go chunk by chunk (kDriftChunk grains, whose arrays stay in the first-level
+// cache): half kick, drift and the pair kernel's records of a chunk; after the pair kernel its
+// sums, walls and second half kick. Every value is the one of whole-array passes, in the same
+// order. With threads_ > 1 one OpenMP team runs the step (set_threads): each thread its own whole
+// chunks, the pairs in contiguous ranges; the bookkeeping and the rebuild's preparation on one
+// thread.
 void SiloSystem::step() {
   const std::size_t n = p_.size();
   const double h = 0.5 * dt_;
   const std::size_t chunks = (n + kDriftChunk - 1) / kDriftChunk;
   drift_parts_.resize(3 * chunks);
+  grain_records_.resize(n);
   std::exception_ptr failure;
 #pragma omp parallel num_threads(threads_) if (threads_ > 1)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
     const auto [c0, c1] = thread_share(chunks, t, nt);
-    const std::size_t g0 = std::min(n, c0 * kDriftChunk), g1 = std::min(n, c1 * kDriftChunk);
-    auto kick = [&] {
-      half_kick(g1 - g0, h, p_.vx.data() + g0, p_.vy.data() + g0, p_.omega.data() + g0, p_.fx.data() + g0,
-                p_.fy.data() + g0, p_.torque.data() + g0, p_.inv_mass.data() + g0, p_.inv_inertia.data() + g0);
-    };
-    kick();
     for (std::size_t c = c0; c < c1; ++c) {
       const std::size_t a = c * kDriftChunk, b = std::min(n, a + kDriftChunk);
+      half_kick(a, b, h);
       const DriftSummary d = drift(b - a, dt_, p_.x.data() + a, p_.y.data() + a, p_.vx.data() + a,
                                    p_.vy.data() + a, p_.mass.data() + a, p_.x_ref.data() + a, p_.y_ref.data() + a,
                                    kOutflowDepth, 0.5 * kParkedY);
       drift_parts_[3 * c] = d.max_d2;
       drift_parts_[3 * c + 1] = d.crossed;
       drift_parts_[3 * c + 2] = d.lowest;
+      pack_records(a, b);
     }
 #pragma omp barrier
 #pragma omp single
@@ -207,22 +208,52 @@ void SiloSystem::step() {
         const bool park_expired = !parked_.empty() && steps_ - first_park_step_ >= kMaxParkSteps;
         rebuilding_ = rebuild_due_ || park_expired || d.max_d2 > 0.25 * skin_ * skin_;
         if (rebuilding_) prepare_rebuild();
+        else if (!parked_.empty()) {
+          // Grains parked this step moved after their records were written (outside the chunk
+          // loop, on this thread): the pair kernel must see them parked.
+          for (const std::uint32_t i : parked_) pack_records(i, i + 1);
+        }
       } catch (...) {
         failure = std::current_exception();
       }
     }
-    // The list itself by the whole team (every thread sees the same flags after the single).
-    if (!failure && rebuilding_) rebuild_list(t, nt);
+    // The list itself by the whole team (every thread sees the same flags after the single), and
+    // the records of the re-sorted grains.
+    if (!failure && rebuilding_) {
+      rebuild_list(t, nt);
+      const std::size_t g0 = std::min(n, c0 * kDriftChunk), g1 = std::min(n, c1 * kDriftChunk);
+      pack_records(g0, g1);
+#pragma omp barrier
+    }
     if (!failure) {
-      // The thread's forces, sums and walls on the grains of its half kicks (a rebuild re-sorted
-      // the grains, not their count), so its second half kick needs no barrier before it.
-      if (record_next_) force_pass<true>(t, nt, g0, g1);
-      else force_pass<false>(t, nt, g0, g1);
-      kick();
+      pair_pass(t, nt);
+      // The thread's sums, walls and second half kick on the grains of its chunks (a rebuild
+      // re-sorted the grains, not their count), so the kick needs no barrier before it.
+      if (record_next_) {
+        grain_pass<true>(c0 * kDriftChunk, std::min(n, c1 * kDriftChunk));
+        half_kick(std::min(n, c0 * kDriftChunk), std::min(n, c1 * kDriftChunk), h);
+      } else {
+        for (std::size_t c = c0; c < c1; ++c) {
+          const std::size_t a = c * kDriftChunk, b = std::min(n, a + kDriftChunk);
+          grain_pass<false>(a, b);
+          half_kick(a, b, h);
+        }
+      }
     }
   }
   if (failure) std::rethrow_exception(failure);
   sum_wall_loads();
+}
+
+// v += h F / m and w += h tau / I for grains [a, b).
+void SiloSystem::half_kick(std::size_t a, std::size_t b, double h) {
+  silo::dem::half_kick(b - a, h, p_.vx.data() + a, p_.vy.data() + a, p_.omega.data() + a, p_.fx.data() + a,
+                       p_.fy.data() + a, p_.torque.data() + a, p_.inv_mass.data() + a, p_.inv_inertia.data() + a);
+}
+
+void SiloSystem::pack_records(std::size_t a, std::size_t b) {
+  pack_grain_records(kernel_, {p_.x.data(), p_.y.data(), p_.vx.data(), p_.vy.data(), p_.omega.data(), p_.radius.data()},
+                     a, b, grain_records_.data());
 }
 
 // A parked grain sits far outside the silo, at rest and out of every contact, until reinserted.
@@ -318,7 +349,9 @@ void SiloSystem::prepare_rebuild() {
 template <bool kRecord>
 void SiloSystem::compute_forces() {
   size_pair_arrays();
-  force_pass<kRecord>(0, 1, 0, p_.size());
+  pack_records(0, p_.size());
+  pair_pass(0, 1);
+  grain_pass<kRecord>(0, p_.size());
   sum_wall_loads();
 }
 
@@ -328,23 +361,26 @@ void SiloSystem::size_pair_arrays() {
   pair_fy_.resize(pairs);
   pair_ft_.resize(pairs);
   wall_parts_.resize(4 * list_.near_wall.size());
+  grain_records_.resize(p_.size());
 }
 
 // Orphaned worksharing: called inside step()'s parallel region by every thread of its team, the
 // single and barrier constructs bind to that team; called outside one (nt = 1), they are no-ops.
-// The per-pair arrays must have the list's size (size_pair_arrays). Grains [i0, i1) are this
-// thread's: their sums and walls are its work, and nobody else's. The walls' loads are left in
-// wall_parts_ for sum_wall_loads (after the team has joined).
-template <bool kRecord>
-void SiloSystem::force_pass(int t, int nt, std::size_t i0, std::size_t i1) {
-  const std::size_t pairs = list_.pairs();
-  const auto [k0, k1] = thread_share(pairs, t, nt);
-  const PairKernelInput in{p_.x.data(),        p_.y.data(),           p_.vx.data(),
-                           p_.vy.data(),       p_.omega.data(),       p_.radius.data(),
-                           list_.first.data() + k0, list_.partner.data() + k0, list_.pair_eta.data() + k0,
-                           k1 - k0,            pair_law_};
+// The per-pair arrays must have the list's size (size_pair_arrays) and the grain records be
+// packed. The pair kernel over thread t's range of pairs; the barrier makes every pair's force
+// visible to the grain passes that follow.
+void SiloSystem::pair_pass(int t, int nt) {
+  const auto [k0, k1] = thread_share(list_.pairs(), t, nt);
+  const PairKernelInput in{grain_records_.data(), list_.first.data() + k0, list_.partner.data() + k0,
+                           list_.pair_eta.data() + k0, k1 - k0, pair_law_};
   pair_forces(kernel_, in, {pair_fx_.data() + k0, pair_fy_.data() + k0, pair_ft_.data() + k0});
 #pragma omp barrier
+}
+
+// The sums and walls of grains [i0, i1), which are this thread's and nobody else's. The walls'
+// loads are left in wall_parts_ for sum_wall_loads (after the team has joined).
+template <bool kRecord>
+void SiloSystem::grain_pass(std::size_t i0, std::size_t i1) {
   const PairSumInput sum{i1 - i0,           p_.mass.data() + i0,        p_.radius.data() + i0,
                          gravity_x_,          gravity_y_,                 list_.start.data() + i0,
                          list_.in_start.data() + i0, list_.in_pair.data(), pair_fx_.data(),
@@ -355,6 +391,7 @@ void SiloSystem::force_pass(int t, int nt, std::size_t i0, std::size_t i1) {
 #pragma omp barrier
 #pragma omp single
     {
+      const std::size_t pairs = list_.pairs();
       pair_records_.clear();
       for (std::size_t k = 0; k < pairs; ++k)
         if (pair_fx_[k] != 0 || pair_fy_[k] != 0)
@@ -363,7 +400,7 @@ void SiloSystem::force_pass(int t, int nt, std::size_t i0, std::size_t i1) {
       wall_forces<true>(0, list_.near_wall.size());
     }
   } else {
-    // Each thread's own grains' walls, right after their sums (the same per grain as serially).
+    // The grains' walls, right after their sums (the same per grain as serially).
     const auto& near = list_.near_wall;
     const auto e0 = static_cast<std::size_t>(std::lower_bound(near.begin(), near.end(), i0) - near.begin());
     const auto e1 = static_cast<std::size_t>(std::lower_bound(near.begin(), near.end(), i1) - near.begin());

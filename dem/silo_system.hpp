@@ -134,11 +134,15 @@ class SiloSystem {
   template <bool kRecord>
   void compute_forces();
   void compute_forces() { compute_forces<false>(); }
-  // The force evaluation by thread t of a team of nt (nt = 1 outside a parallel region), which
-  // sums the forces of grains [i0, i1) (the team's ranges cover every grain once).
+  // The force evaluation by thread t of a team of nt (nt = 1 outside a parallel region): the pair
+  // kernel over the thread's pairs (then a barrier), and the sums and walls of grains [i0, i1)
+  // (the team's ranges cover every grain once).
+  void pair_pass(int t, int nt);
   template <bool kRecord>
-  void force_pass(int t, int nt, std::size_t i0, std::size_t i1);
-  void size_pair_arrays();  // pair_fx_, pair_fy_, pair_ft_ and wall_parts_ to the list's sizes
+  void grain_pass(std::size_t i0, std::size_t i1);
+  void half_kick(std::size_t a, std::size_t b, double h);  // grains [a, b)
+  void pack_records(std::size_t a, std::size_t b);          // grain_records_ of grains [a, b)
+  void size_pair_arrays();  // the pair, wall and grain-record arrays to the list's sizes
   template <bool kRecord>
   void wall_forces(std::size_t e0, std::size_t e1);
   void sum_wall_loads();
@@ -158,6 +162,7 @@ class SiloSystem {
   std::vector<double> drift_parts_;  // per drift chunk: max d2, crossed mass, lowest centre
   std::vector<double> wall_parts_;   // per near_wall entry: fy of left, right side, base, corner
   std::vector<double> pair_fx_, pair_fy_, pair_ft_;  // per listed pair (dem/pair_kernel.hpp)
+  std::vector<GrainRecord> grain_records_;           // the pair kernel's copy of the grain state
   WallLoads loads_;
   double dt_, skin_;
   std::int64_t steps_ = 0, reinserted_ = 0;

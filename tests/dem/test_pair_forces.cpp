@@ -3,13 +3,16 @@
 // the polydisperse mean mass in k_n, and the pair loop against the scalar law on a dense packing.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 #include <random>
 
 #include "dem/contact_law.hpp"
 #include "dem/fill.hpp"
+#include "dem/pair_kernel.hpp"
 #include "dem_test_support.hpp"
 
 namespace silo::dem {
@@ -315,6 +318,64 @@ TEST(PairKernel, ForcesAndTorquesEqualTheScalarLawOnADensePacking) {
     }
   }
   EXPECT_EQ(s.wall_loads().base_fy, 0.0);  // the packing stays clear of the walls
+}
+
+TEST(PairKernel, ContactLawLanesGiveTheScalarLawBitForBit) {
+  // contact_force on a GCC vector of four doubles (what the SIMD variants instantiate, with lanes::
+  // max_of, min_of, abs_of and copysign_of) against contact_force on each lane's double, over
+  // overlaps, normal and slip velocities of both signs and zero (both zeros), with and without the
+  // clip: the same IEEE operations per lane, so the results must be equal bit for bit.
+  using Lanes4 = double __attribute__((vector_size(32)));
+  const double values[] = {-0.7, -1e-3, -0.0, 0.0, 2e-4, 0.05, 3.0};
+  for (const bool clip : {true, false}) {
+    const ContactLaw law = ContactLaw::from_restitution(2e5, 0.9, 0.5, 1.0, clip);
+    int compared = 0, coulomb = 0;
+    for (const double delta : values)
+      for (const double vn : values) {
+        const Lanes4 d{delta, delta, delta, delta}, n{vn, vn, vn, vn};
+        const Lanes4 t{values[0], values[2], values[3], values[6]}, e{0.3, 0.3, 7.0, 7.0};
+        const ContactForceOf<Lanes4> lanes = contact_force(law, d, n, t, e);
+        for (int l = 0; l < 4; ++l) {
+          const ContactForce one = contact_force(law, delta, vn, t[l], e[l]);
+          EXPECT_EQ(std::bit_cast<std::uint64_t>(lanes.fn[l]), std::bit_cast<std::uint64_t>(one.fn))
+              << "clip " << clip << " delta " << delta << " vn " << vn << " lane " << l;
+          EXPECT_EQ(std::bit_cast<std::uint64_t>(lanes.ft[l]), std::bit_cast<std::uint64_t>(one.ft))
+              << "clip " << clip << " delta " << delta << " vn " << vn << " lane " << l;
+          ++compared;
+          coulomb += one.ft != 0 && std::fabs(one.ft) == law.mu * std::fabs(one.fn);
+        }
+      }
+    EXPECT_EQ(compared, 196);
+    EXPECT_GT(coulomb, 0);  // both branches of the tangential law are compared
+  }
+}
+
+TEST(PairKernel, PackedRecordsHoldEachGrainsStateInEveryVariant) {
+  // Grains [3, 37) of 40: the AVX-512 variant's transposed blocks of eight and its one-at-a-time
+  // tail, and the scalar loop, write each grain's six fields and nothing outside the range.
+  constexpr std::size_t n = 40, i0 = 3, i1 = 37;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-10, 10);
+  std::vector<double> fields[6];
+  for (auto& f : fields) {
+    f.resize(n);
+    for (double& v : f) v = u(rng);
+  }
+  const GrainArrays arrays{fields[0].data(), fields[1].data(), fields[2].data(),
+                           fields[3].data(), fields[4].data(), fields[5].data()};
+  for (const auto v : {KernelVariant::scalar, KernelVariant::avx2, KernelVariant::avx512}) {
+    if (!kernel_supported(v)) continue;
+    std::vector<GrainRecord> records(n, GrainRecord{-1, -1, -1, -1, -1, -1, {-1, -1}});
+    pack_grain_records(v, arrays, i0, i1, records.data());
+    for (std::size_t i = 0; i < n; ++i) {
+      const GrainRecord& r = records[i];
+      const double got[8] = {r.x, r.y, r.vx, r.vy, r.omega, r.radius, r.unused[0], r.unused[1]};
+      for (int f = 0; f < 8; ++f) {
+        const double want = i < i0 || i >= i1 ? -1.0 : f < 6 ? fields[f][i] : 0.0;
+        EXPECT_EQ(got[f], want) << kernel_name(v) << " grain " << i << " field " << f;
+      }
+    }
+  }
 }
 
 }  // namespace
