@@ -44,10 +44,9 @@ Timed time_steps(SiloSystem& s, std::int64_t steps) {
   const auto builds0 = s.neighbors().builds;
   const auto w0 = std::chrono::steady_clock::now();
   const double c0 = thread_cpu_seconds();
-  for (std::int64_t k = 0; k < steps; ++k) {
-    s.step();
-    t.pair_steps += static_cast<double>(s.neighbors().pairs());  // what the pair kernel loops over
-  }
+  const double pair_steps0 = s.listed_pair_steps();
+  s.advance_steps(steps);  // as the runs step (SiloSystem::advance)
+  t.pair_steps = s.listed_pair_steps() - pair_steps0;  // what the pair kernel looped over
   t.cpu = thread_cpu_seconds() - c0;
   t.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
   t.steps = steps;

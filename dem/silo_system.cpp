@@ -97,16 +97,19 @@ double SiloSystem::take_outflow_mass() {
   return m;
 }
 
-void SiloSystem::advance(double duration) {
-  const auto n = static_cast<std::int64_t>(std::llround(duration / dt_));
-  for (std::int64_t k = 0; k < n; ++k) step();
+// Inside a run of steps, each step also starts the next one (step(true)); the last does not, so
+// the state is at a whole step when the call returns.
+void SiloSystem::advance(double duration) { advance_steps(std::llround(duration / dt_)); }
+
+void SiloSystem::advance_steps(std::int64_t n) {
+  for (std::int64_t k = 0; k < n; ++k) step(k + 1 < n);
 }
 
 void SiloSystem::advance_and_record(double duration) {
   const auto n = static_cast<std::int64_t>(std::llround(duration / dt_));
-  for (std::int64_t k = 0; k + 1 < n; ++k) step();
+  for (std::int64_t k = 0; k + 1 < n; ++k) step(true);
   record_next_ = true;
-  step();
+  step(false);
   record_next_ = false;
 }
 
@@ -161,33 +164,43 @@ DriftSummary drift(std::size_t n, double dt, double* __restrict x, double* __res
 // in the dashpots), half kick. The drift also tracks the largest displacement since the last
 // list build, the mass crossing y = 0 and grains that have left, so the state is read once.
 // The grain loops go chunk by chunk (kDriftChunk grains, whose arrays stay in the first-level
-// cache): half kick, drift and the pair kernel's records of a chunk; after the pair kernel its
-// sums, walls and second half kick. Every value is the one of whole-array passes, in the same
-// order. With threads_ > 1 one OpenMP team runs the step (set_threads): each thread its own whole
-// chunks, the pairs in contiguous ranges; the bookkeeping and the rebuild's preparation on one
-// thread.
-void SiloSystem::step() {
+// cache): half kick, drift and the pair kernel's records of a chunk (open_step); after the pair
+// kernel its sums, walls and second half kick, and with start_next the next step's open_step of
+// the chunk while its arrays are still in cache (advance: the velocity, force and mass arrays are
+// then read once per step instead of twice). Every value is the one of whole-array passes, in the
+// same order, so fused and unfused steps give the same trajectory bit for bit. With threads_ > 1
+// one OpenMP team runs the step (set_threads): each thread its own whole chunks, the pairs in
+// contiguous ranges; the bookkeeping and the rebuild's preparation on one thread.
+void SiloSystem::step() { step(false); }
+
+void SiloSystem::open_step(std::size_t c) {
+  const std::size_t n = p_.size();
+  const std::size_t a = c * kDriftChunk, b = std::min(n, a + kDriftChunk);
+  half_kick(a, b, 0.5 * dt_);
+  const DriftSummary d = drift(b - a, dt_, p_.x.data() + a, p_.y.data() + a, p_.vx.data() + a, p_.vy.data() + a,
+                               p_.mass.data() + a, p_.x_ref.data() + a, p_.y_ref.data() + a, kOutflowDepth,
+                               0.5 * kParkedY);
+  drift_parts_[3 * c] = d.max_d2;
+  drift_parts_[3 * c + 1] = d.crossed;
+  drift_parts_[3 * c + 2] = d.lowest;
+  pack_records(a, b);
+}
+
+void SiloSystem::step(bool start_next) {
   const std::size_t n = p_.size();
   const double h = 0.5 * dt_;
   const std::size_t chunks = (n + kDriftChunk - 1) / kDriftChunk;
   drift_parts_.resize(3 * chunks);
   grain_records_.resize(n);
+  const bool opened = opened_;  // the previous step did this one's open_step
+  opened_ = false;
   std::exception_ptr failure;
 #pragma omp parallel num_threads(threads_) if (threads_ > 1)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
     const auto [c0, c1] = thread_share(chunks, t, nt);
-    for (std::size_t c = c0; c < c1; ++c) {
-      const std::size_t a = c * kDriftChunk, b = std::min(n, a + kDriftChunk);
-      half_kick(a, b, h);
-      const DriftSummary d = drift(b - a, dt_, p_.x.data() + a, p_.y.data() + a, p_.vx.data() + a,
-                                   p_.vy.data() + a, p_.mass.data() + a, p_.x_ref.data() + a, p_.y_ref.data() + a,
-                                   kOutflowDepth, 0.5 * kParkedY);
-      drift_parts_[3 * c] = d.max_d2;
-      drift_parts_[3 * c + 1] = d.crossed;
-      drift_parts_[3 * c + 2] = d.lowest;
-      pack_records(a, b);
-    }
+    if (!opened)
+      for (std::size_t c = c0; c < c1; ++c) open_step(c);
 #pragma omp barrier
 #pragma omp single
     {
@@ -232,16 +245,21 @@ void SiloSystem::step() {
       if (record_next_) {
         grain_pass<true>(c0 * kDriftChunk, std::min(n, c1 * kDriftChunk));
         half_kick(std::min(n, c0 * kDriftChunk), std::min(n, c1 * kDriftChunk), h);
+        if (start_next)
+          for (std::size_t c = c0; c < c1; ++c) open_step(c);
       } else {
         for (std::size_t c = c0; c < c1; ++c) {
           const std::size_t a = c * kDriftChunk, b = std::min(n, a + kDriftChunk);
           grain_pass<false>(a, b);
           half_kick(a, b, h);
+          if (start_next) open_step(c);
         }
       }
     }
   }
   if (failure) std::rethrow_exception(failure);
+  opened_ = start_next;
+  listed_pair_steps_ += static_cast<double>(list_.pairs());
   sum_wall_loads();
 }
 

@@ -78,6 +78,7 @@ class SiloSystem {
 
   void step();                         // one velocity Verlet step of dt
   void advance(double duration);       // whole steps covering `duration`
+  void advance_steps(std::int64_t n);  // n steps
   // Like advance, but the last step records every contact force it applied (for coarse
   // graining); the records stay valid until the next step or rebuild.
   void advance_and_record(double duration);
@@ -98,6 +99,9 @@ class SiloSystem {
   double time() const { return static_cast<double>(steps_) * dt_; }
   double dt() const { return dt_; }
   std::int64_t steps() const { return steps_; }
+  // The listed pairs summed over the steps this object has taken (not checkpointed): what the
+  // pair kernel has looped over (bench).
+  double listed_pair_steps() const { return listed_pair_steps_; }
   std::int64_t reinserted() const { return reinserted_; }
   double kinetic_energy() const;       // translational + rotational [rho g d^3]
   // Net mass that crossed y = 0 downwards since the last call, and reset.
@@ -141,6 +145,10 @@ class SiloSystem {
   template <bool kRecord>
   void grain_pass(std::size_t i0, std::size_t i1);
   void half_kick(std::size_t a, std::size_t b, double h);  // grains [a, b)
+  // One step; with start_next it also does the next step's open_step, chunk by chunk, so the next
+  // call must be a step (advance and advance_and_record; the state between is not a whole step).
+  void step(bool start_next);
+  void open_step(std::size_t chunk);  // half kick, drift (its reductions) and records of a chunk
   void pack_records(std::size_t a, std::size_t b);          // grain_records_ of grains [a, b)
   void size_pair_arrays();  // the pair, wall and grain-record arrays to the list's sizes
   template <bool kRecord>
@@ -174,6 +182,8 @@ class SiloSystem {
   bool rebuild_due_ = true;
   std::mt19937_64 rng_;
   bool record_next_ = false;
+  double listed_pair_steps_ = 0;
+  bool opened_ = false;              // the last step did the next one's open_step (step(true))
   std::vector<PairContactRecord> pair_records_;
   std::vector<WallContactRecord> wall_records_;
 };

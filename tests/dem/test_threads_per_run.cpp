@@ -3,7 +3,11 @@
 // order and reduces the drift over fixed chunks, so T threads give the serial trajectory, outflow
 // and fields bit for bit. Tested for T = 2 and 3 (uneven ranges) on a discharging silo that
 // rebuilds its list, parks and reinserts grains, and on whole runs (settling, discharge, fields).
+// Also the fused steps of advance (each step does the next one's first half kick, drift and grain
+// records while the chunk is in cache): the same trajectory as single steps, bit for bit.
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "dem/discharge_run.hpp"
 #include "dem/fill.hpp"
@@ -70,6 +74,44 @@ TEST(ThreadsPerRun, ADischargingSiloFollowsTheSerialTrajectoryBitForBit) {
     EXPECT_EQ(serial.pair_contacts()[k].fy, three.pair_contacts()[k].fy) << k;
   }
   EXPECT_EQ(serial.wall_contacts().size(), three.wall_contacts().size());
+}
+
+TEST(FusedSteps, AdvanceFollowsTheTrajectoryOfSingleStepsBitForBit) {
+  Case c = small_discharge_case();
+  c.silo.fill_height = 30;  // ~650 grains: three chunks, the last one partial
+  const std::uint64_t seed = run_seed(c.dem.seed, 1);
+  SiloSystem start(c, loose_fill(c, seed), seed);
+  bool settled = false;
+  settle(start, c, settled, nullptr, "settle");
+  start.open_orifice();
+  (void)start.take_outflow_mass();
+  SiloSystem single = start, fused = start, fused_threads = start;
+  fused_threads.set_threads(3);
+  // 3 sqrt(d/g) of discharge (rebuilds, parking and reinsertion on fused steps), then a recorded
+  // step that the previous step has opened.
+  const auto steps = static_cast<std::int64_t>(std::llround(3.0 / single.dt()));
+  for (std::int64_t k = 0; k < steps; ++k) single.step();
+  fused.advance(3.0);
+  fused_threads.advance(3.0);
+  EXPECT_GT(single.reinserted(), start.reinserted()) << "no grain left the silo: parking is not exercised";
+  EXPECT_GT(single.neighbors().builds, start.neighbors().builds + 5);
+  const double out = single.take_outflow_mass();
+  EXPECT_GT(out, 0);
+  EXPECT_EQ(fused.take_outflow_mass(), out);
+  EXPECT_EQ(fused_threads.take_outflow_mass(), out);
+  expect_same_state(single, fused, "fused steps");
+  expect_same_state(single, fused_threads, "fused steps on 3 threads");
+  const auto record_steps = static_cast<std::int64_t>(std::llround(0.01 / single.dt()));
+  for (std::int64_t k = 0; k + 1 < record_steps; ++k) single.step();
+  single.advance_and_record(single.dt());  // one step, recorded, not opened by a fused one
+  fused.advance_and_record(0.01);
+  expect_same_state(single, fused, "a recorded step after fused ones");
+  ASSERT_EQ(single.pair_contacts().size(), fused.pair_contacts().size());
+  ASSERT_GT(single.pair_contacts().size(), 0u);
+  for (std::size_t k = 0; k < single.pair_contacts().size(); ++k) {
+    EXPECT_EQ(single.pair_contacts()[k].fx, fused.pair_contacts()[k].fx) << k;
+    EXPECT_EQ(single.pair_contacts()[k].fy, fused.pair_contacts()[k].fy) << k;
+  }
 }
 
 TEST(ThreadsPerRun, AWholeRunGivesTheSerialResultBitForBit) {
