@@ -18,12 +18,13 @@
 
 namespace silo {
 
-// The cost of one particle-step of the DEM on one core, in seconds: the pair kernel's measured
-// 4.07e7 particle-steps per CPU second at N = 10920 (H = 250, D = 14, every measurement of a run
-// switched on; docs/performance.md, "The pair kernel (issue 11), measured": 24.6 ns per
-// particle-step). The cost is about flat in N (the bench's cost_spread), so it prices every point.
-// Update it here when `siloflow bench` measures the kernel faster.
-inline constexpr double kSecondsPerParticleStep = 24.6e-9;
+// The cost of one particle-step of the DEM on one core, in seconds: `siloflow bench`'s paper case
+// (N = 10920, H = 250, D = 14, every measurement of a run switched on) at 15.0 ns per particle-step
+// of CPU, the slower of the quiet measurements of 2026-12-25 (docs/performance.md, "The pair kernel
+// on grain records"). It prices every point; above ~1e5 grains a particle-step costs ~1.5x more
+// (the bench's wide silo), which this leaves out. Update it here when `siloflow bench` measures
+// the kernel faster.
+inline constexpr double kSecondsPerParticleStep = 15.0e-9;
 
 // One DEM run of a sweep point, with its cost in particle-steps.
 struct SweepRunTask {
