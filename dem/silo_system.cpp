@@ -199,6 +199,7 @@ void SiloSystem::step(bool start_next) {
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
     const auto [c0, c1] = thread_share(chunks, t, nt);
+    const std::size_t g0 = std::min(n, c0 * kDriftChunk), g1 = std::min(n, c1 * kDriftChunk);
     if (!opened)
       for (std::size_t c = c0; c < c1; ++c) open_step(c);
 #pragma omp barrier
@@ -234,7 +235,6 @@ void SiloSystem::step(bool start_next) {
     // the records of the re-sorted grains.
     if (!failure && rebuilding_) {
       rebuild_list(t, nt);
-      const std::size_t g0 = std::min(n, c0 * kDriftChunk), g1 = std::min(n, c1 * kDriftChunk);
       pack_records(g0, g1);
 #pragma omp barrier
     }
@@ -243,8 +243,8 @@ void SiloSystem::step(bool start_next) {
       // The thread's sums, walls and second half kick on the grains of its chunks (a rebuild
       // re-sorted the grains, not their count), so the kick needs no barrier before it.
       if (record_next_) {
-        grain_pass<true>(c0 * kDriftChunk, std::min(n, c1 * kDriftChunk));
-        half_kick(std::min(n, c0 * kDriftChunk), std::min(n, c1 * kDriftChunk), h);
+        grain_pass<true>(g0, g1);
+        half_kick(g0, g1, h);
         if (start_next)
           for (std::size_t c = c0; c < c1; ++c) open_step(c);
       } else {

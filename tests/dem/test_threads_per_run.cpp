@@ -4,7 +4,8 @@
 // and fields bit for bit. Tested for T = 2 and 3 (uneven ranges) on a discharging silo that
 // rebuilds its list, parks and reinserts grains, and on whole runs (settling, discharge, fields).
 // Also the fused steps of advance (each step does the next one's first half kick, drift and grain
-// records while the chunk is in cache): the same trajectory as single steps, bit for bit.
+// records while the chunk is in cache): the same trajectory as single steps, bit for bit, also on
+// more threads than chunks.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -85,8 +86,9 @@ TEST(FusedSteps, AdvanceFollowsTheTrajectoryOfSingleStepsBitForBit) {
   settle(start, c, settled, nullptr, "settle");
   start.open_orifice();
   (void)start.take_outflow_mass();
+  ASSERT_LT(start.particles().size(), 4 * SiloSystem::kDriftChunk) << "4 threads must outnumber the chunks";
   SiloSystem single = start, fused = start, fused_threads = start;
-  fused_threads.set_threads(3);
+  fused_threads.set_threads(4);  // more threads than chunks: one thread has no grains
   // 3 sqrt(d/g) of discharge (rebuilds, parking and reinsertion on fused steps), then a recorded
   // step that the previous step has opened.
   const auto steps = static_cast<std::int64_t>(std::llround(3.0 / single.dt()));
@@ -100,12 +102,14 @@ TEST(FusedSteps, AdvanceFollowsTheTrajectoryOfSingleStepsBitForBit) {
   EXPECT_EQ(fused.take_outflow_mass(), out);
   EXPECT_EQ(fused_threads.take_outflow_mass(), out);
   expect_same_state(single, fused, "fused steps");
-  expect_same_state(single, fused_threads, "fused steps on 3 threads");
+  expect_same_state(single, fused_threads, "fused steps on 4 threads");
   const auto record_steps = static_cast<std::int64_t>(std::llround(0.01 / single.dt()));
   for (std::int64_t k = 0; k + 1 < record_steps; ++k) single.step();
   single.advance_and_record(single.dt());  // one step, recorded, not opened by a fused one
   fused.advance_and_record(0.01);
+  fused_threads.advance_and_record(0.01);
   expect_same_state(single, fused, "a recorded step after fused ones");
+  expect_same_state(single, fused_threads, "a recorded step after fused ones on 4 threads");
   ASSERT_EQ(single.pair_contacts().size(), fused.pair_contacts().size());
   ASSERT_GT(single.pair_contacts().size(), 0u);
   for (std::size_t k = 0; k < single.pair_contacts().size(); ++k) {
