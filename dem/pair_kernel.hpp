@@ -10,8 +10,9 @@
 //      sum is fixed by the list: a run is deterministic for a given build and machine. The order is
 //      the one of the scattering loop this replaced (which keeps the trajectories of the tests'
 //      small systems close to the old ones; bit for bit they differ: the old loop was compiled
-//      with reassociation). The variants compute the same per-pair values (IEEE sqrt and divide,
-//      the same contractions), so they give the same forces bit for bit (tested).
+//      with reassociation). The variants evaluate the same per-pair expressions (IEEE sqrt and
+//      divide; the compiler contracts them alike in the release build), so they give the same
+//      forces bit for bit there (tested).
 // Variants of pass 1: the same loop compiled for AVX-512, AVX2+FMA and without vectorisation
 // (dem/pair_kernel_*.cpp), chosen at run time: the widest the CPU supports, or
 // SILOFLOW_DEM_KERNEL=scalar|avx2|avx512 (benchmarks; a checkpoint must resume with the variant

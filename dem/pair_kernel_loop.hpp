@@ -26,7 +26,7 @@ struct PairForce {
 inline double sqrt_of(double a) { return std::sqrt(a); }
 #ifdef __AVX512F__
 // Eight doubles, one pair per lane (a GCC vector: its arithmetic is the scalar expression's lane by
-// lane, so pair_force compiles to the same IEEE operations for it as for double).
+// lane, so pair_force evaluates the same expressions for it as for double).
 using Lanes8 = double __attribute__((vector_size(64)));
 // IEEE, as std::sqrt per lane (the all-lanes mask: _mm512_sqrt_pd trips a GCC 12 header warning).
 inline Lanes8 sqrt_of(Lanes8 a) { return _mm512_mask_sqrt_pd(a, 0xFF, a); }
@@ -35,8 +35,9 @@ inline Lanes8 sqrt_of(Lanes8 a) { return _mm512_mask_sqrt_pd(a, 0xFF, a); }
 // physics.md section 2 for a pair (a, b): n = (r_a - r_b)/|r_a - r_b|, t = (-n_y, n_x),
 // v_t = (v_a - v_b).t - (R_a w_a + R_b w_b), force on a F_n n + F_t t. Pairs that do not touch
 // get 0 (the force is computed and masked, which keeps the loop free of branches). The same
-// expressions for one pair and for a vector of pairs, so every variant gets the same IEEE
-// operations (and the same contractions) per pair.
+// expressions for one pair and for a vector of pairs; the compiler contracts them alike in the
+// release build (the variants agree bit for bit, tests/dem/test_pair_forces.cpp), though no rule
+// obliges it to.
 template <class Real>
 [[gnu::always_inline]] inline PairForce<Real> pair_force(const ContactLaw& law, const GrainLanes<Real>& a,
                                                          const GrainLanes<Real>& b, Real eta) {

@@ -3,12 +3,12 @@
 // the polydisperse mean mass in k_n, and the pair loop against the scalar law on a dense packing.
 #include <gtest/gtest.h>
 
-#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <numbers>
 #include <random>
+#include <string>
 
 #include "dem/contact_law.hpp"
 #include "dem/fill.hpp"
@@ -320,16 +320,21 @@ TEST(PairKernel, ForcesAndTorquesEqualTheScalarLawOnADensePacking) {
   EXPECT_EQ(s.wall_loads().base_fy, 0.0);  // the packing stays clear of the walls
 }
 
-TEST(PairKernel, ContactLawLanesGiveTheScalarLawBitForBit) {
+TEST(PairKernel, ContactLawLanesGiveTheScalarLaw) {
   // contact_force on a GCC vector of four doubles (what the SIMD variants instantiate, with lanes::
   // max_of, min_of, abs_of and copysign_of) against contact_force on each lane's double, over
   // overlaps, normal and slip velocities of both signs and zero (both zeros), with and without the
-  // clip: the same IEEE operations per lane, so the results must be equal bit for bit.
+  // clip. The expressions are the same, but the compiler may contract a product and a sum into an
+  // FMA in one instantiation and not in the other (it does at -O2: 1 ulp), which changes a product
+  // by at most 1 ulp of itself: F_n and F_t agree to 4 eps (k_n |delta| + eta |v_n| + eta_t |v_t|).
+  // Where the law gives a zero, the sign of the zero must agree (std::max keeps -0 on a tie, so a
+  // wrong operand order in max_of shows here); the release build's variants agree bit for bit
+  // (ForcesAndTorquesEqualTheScalarLawOnADensePacking).
   using Lanes4 = double __attribute__((vector_size(32)));
   const double values[] = {-0.7, -1e-3, -0.0, 0.0, 2e-4, 0.05, 3.0};
   for (const bool clip : {true, false}) {
     const ContactLaw law = ContactLaw::from_restitution(2e5, 0.9, 0.5, 1.0, clip);
-    int compared = 0, coulomb = 0;
+    int compared = 0, coulomb = 0, zeros = 0;
     for (const double delta : values)
       for (const double vn : values) {
         const Lanes4 d{delta, delta, delta, delta}, n{vn, vn, vn, vn};
@@ -337,16 +342,29 @@ TEST(PairKernel, ContactLawLanesGiveTheScalarLawBitForBit) {
         const ContactForceOf<Lanes4> lanes = contact_force(law, d, n, t, e);
         for (int l = 0; l < 4; ++l) {
           const ContactForce one = contact_force(law, delta, vn, t[l], e[l]);
-          EXPECT_EQ(std::bit_cast<std::uint64_t>(lanes.fn[l]), std::bit_cast<std::uint64_t>(one.fn))
-              << "clip " << clip << " delta " << delta << " vn " << vn << " lane " << l;
-          EXPECT_EQ(std::bit_cast<std::uint64_t>(lanes.ft[l]), std::bit_cast<std::uint64_t>(one.ft))
-              << "clip " << clip << " delta " << delta << " vn " << vn << " lane " << l;
+          const double bound = 4 * kEps *
+                               (law.kn * std::fabs(delta) + e[l] * std::fabs(vn) +
+                                law.tangential_ratio * e[l] * std::fabs(t[l]));
+          const auto where = [&] {
+            return "clip " + std::to_string(clip) + " delta " + std::to_string(delta) + " vn " +
+                   std::to_string(vn) + " lane " + std::to_string(l);
+          };
+          EXPECT_NEAR(lanes.fn[l], one.fn, bound) << where();
+          EXPECT_NEAR(lanes.ft[l], one.ft, bound) << where();
+          if (one.fn == 0) {
+            EXPECT_EQ(std::signbit(lanes.fn[l]), std::signbit(one.fn)) << where();
+            ++zeros;
+          }
+          if (one.ft == 0) {
+            EXPECT_EQ(std::signbit(lanes.ft[l]), std::signbit(one.ft)) << where();
+          }
           ++compared;
           coulomb += one.ft != 0 && std::fabs(one.ft) == law.mu * std::fabs(one.fn);
         }
       }
     EXPECT_EQ(compared, 196);
     EXPECT_GT(coulomb, 0);  // both branches of the tangential law are compared
+    EXPECT_GT(zeros, 0);    // and zero normal forces, whose sign comes from max_of
   }
 }
 
