@@ -127,12 +127,6 @@ void half_kick(std::size_t n, double h, double* __restrict vx, double* __restric
   }
 }
 
-struct DriftSummary {
-  double max_d2 = 0;   // largest squared displacement since the list build (outflow excluded)
-  double crossed = 0;  // net mass through y = 0, downwards positive
-  double lowest = 0;   // lowest centre of a grain that is not parked
-};
-
 // x += dt v, reading the state once for the list-rebuild, outflow and exit bookkeeping.
 // Vectorises: the file is compiled with reassociation allowed for these reductions
 // (dem/CMakeLists.txt); their order is still fixed by the build, so a run stays deterministic.
@@ -177,12 +171,9 @@ void SiloSystem::open_step(std::size_t c) {
   const std::size_t n = p_.size();
   const std::size_t a = c * kDriftChunk, b = std::min(n, a + kDriftChunk);
   half_kick(a, b, 0.5 * dt_);
-  const DriftSummary d = drift(b - a, dt_, p_.x.data() + a, p_.y.data() + a, p_.vx.data() + a, p_.vy.data() + a,
+  drift_parts_[c] = drift(b - a, dt_, p_.x.data() + a, p_.y.data() + a, p_.vx.data() + a, p_.vy.data() + a,
                                p_.mass.data() + a, p_.x_ref.data() + a, p_.y_ref.data() + a, kOutflowDepth,
                                0.5 * kParkedY);
-  drift_parts_[3 * c] = d.max_d2;
-  drift_parts_[3 * c + 1] = d.crossed;
-  drift_parts_[3 * c + 2] = d.lowest;
   pack_records(a, b);
 }
 
@@ -190,7 +181,7 @@ void SiloSystem::step(bool start_next) {
   const std::size_t n = p_.size();
   const double h = 0.5 * dt_;
   const std::size_t chunks = (n + kDriftChunk - 1) / kDriftChunk;
-  drift_parts_.resize(3 * chunks);
+  drift_parts_.resize(chunks);
   grain_records_.resize(n);
   const bool opened = opened_;  // the previous step did this one's open_step
   opened_ = false;
@@ -209,9 +200,9 @@ void SiloSystem::step(bool start_next) {
         // The chunks in order: the same sums for every thread count.
         DriftSummary d;
         for (std::size_t c = 0; c < chunks; ++c) {
-          d.max_d2 = std::max(d.max_d2, drift_parts_[3 * c]);
-          d.crossed += drift_parts_[3 * c + 1];
-          d.lowest = std::min(d.lowest, drift_parts_[3 * c + 2]);
+          d.max_d2 = std::max(d.max_d2, drift_parts_[c].max_d2);
+          d.crossed += drift_parts_[c].crossed;
+          d.lowest = std::min(d.lowest, drift_parts_[c].lowest);
         }
         outflow_mass_ += d.crossed;
         ++steps_;

@@ -56,6 +56,13 @@ ContactLaw wall_contact_law(const Case& c);
 // the slab below. Falling reinserted grains (area fraction ~0.3) do not count as pile.
 double pile_surface(const Particles& p, double width);
 
+// The reductions of the drift over a chunk of grains (SiloSystem::step).
+struct DriftSummary {
+  double max_d2 = 0;   // largest squared displacement since the list build (outflow excluded)
+  double crossed = 0;  // net mass through y = 0, downwards positive
+  double lowest = 0;   // lowest centre of a grain that is not parked
+};
+
 class SiloSystem {
  public:
   static constexpr double kExitDepth = -3.0;     // grains below this have left the silo [d]
@@ -167,7 +174,7 @@ class SiloSystem {
   KernelVariant kernel_ = default_kernel_variant();
   int threads_ = 1;
   bool rebuilding_ = false;          // this step rebuilds the list (set by one thread of the team)
-  std::vector<double> drift_parts_;  // per drift chunk: max d2, crossed mass, lowest centre
+  std::vector<DriftSummary> drift_parts_;  // per drift chunk
   std::vector<double> wall_parts_;   // per near_wall entry: fy of left, right side, base, corner
   std::vector<double> pair_fx_, pair_fy_, pair_ft_;  // per listed pair (dem/pair_kernel.hpp)
   std::vector<GrainRecord> grain_records_;           // the pair kernel's copy of the grain state
