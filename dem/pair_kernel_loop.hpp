@@ -4,8 +4,9 @@
 #pragma once
 
 #include <cmath>
-
-#include <immintrin.h>
+#ifdef __AVX512F__
+#include <immintrin.h>  // _mm512_mask_sqrt_pd
+#endif
 
 #include "dem/pair_kernel.hpp"
 

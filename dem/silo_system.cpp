@@ -182,7 +182,6 @@ void SiloSystem::step(bool start_next) {
   const double h = 0.5 * dt_;
   const std::size_t chunks = (n + kDriftChunk - 1) / kDriftChunk;
   drift_parts_.resize(chunks);
-  grain_records_.resize(n);
   const bool opened = opened_;  // the previous step did this one's open_step
   opened_ = false;
   std::exception_ptr failure;
@@ -213,11 +212,6 @@ void SiloSystem::step(bool start_next) {
         const bool park_expired = !parked_.empty() && steps_ - first_park_step_ >= kMaxParkSteps;
         rebuilding_ = rebuild_due_ || park_expired || d.max_d2 > 0.25 * skin_ * skin_;
         if (rebuilding_) prepare_rebuild();
-        else if (!parked_.empty()) {
-          // Grains parked this step moved after their records were written (outside the chunk
-          // loop, on this thread): the pair kernel must see them parked.
-          for (const std::uint32_t i : parked_) pack_records(i, i + 1);
-        }
       } catch (...) {
         failure = std::current_exception();
       }
@@ -272,6 +266,7 @@ void SiloSystem::park(std::size_t i) {
   p_.x[i] = p_.x_ref[i] = 1e9 + 4.0 * static_cast<double>(p_.id[i]);
   p_.y[i] = p_.y_ref[i] = kParkedY;
   p_.vx[i] = p_.vy[i] = p_.omega[i] = 0;
+  pack_records(i, i + 1);  // parked after its chunk's records were written: the pair kernel must see it
 }
 
 void SiloSystem::reinsert_parked() {
