@@ -190,7 +190,7 @@ ContinuumResult run_one(const Case& c, std::ostream& progress, const std::atomic
   put("dvy_dy", "sqrt(g/d)", "d v_y / d y across the cell", o.dvy_dy);
   put("eta", "rho d sqrt(g d)", "effective viscosity (regularised)", o.eta);
   if (cfg.model->compressible())
-    put("phi", "1", "packing fraction Phi(I) of the compressible model", o.phi);
+    put("phi", "1", "packing fraction of the compressible model (Phi(I), or relaxed towards it)", o.phi);
   if (cfg.model->nonlocal()) put("fluidity", "1/sqrt(d/g)", "granular fluidity g = gammadot / mu", o.fluidity);
 
   // sigma_yy on the base: linear extrapolation of the first two cell rows to y = 0 (NaN over

@@ -527,7 +527,19 @@ PetscErrorCode gather(MacGrid& c, SolverOutput& o) {
   constexpr int kCell = 12;
   const std::size_t nu = static_cast<std::size_t>(o.nux * ny), nv = static_cast<std::size_t>(nx * (ny + 1));
   std::vector<double> buf(kCell * nc + nu + nv, 0.0), out(buf.size());
+  // mu_of_I_dilatancy's phi is a transported field (dilatancy_transport.hpp) that
+  // compute_coefficients would reset to Phi(I): it is kept as the solver left it.
+  const bool transported_phi = c.cfg.model && c.cfg.model->compressible() && c.cfg.model->dilatancy_rate() > 0;
+  Vec kept_phi = nullptr;
+  if (transported_phi) {
+    PetscCall(VecDuplicate(c.Phil, &kept_phi));
+    PetscCall(VecCopy(c.Phil, kept_phi));
+  }
   PetscCall(compute_coefficients(c));
+  if (transported_phi) {
+    PetscCall(VecCopy(kept_phi, c.Phil));
+    PetscCall(VecDestroy(&kept_phi));
+  }
   Arr a, p, e, z, phi, gl;
   PetscCall(DMStagVecGetArrayRead(c.dmV, c.Ul, &a));
   PetscCall(DMStagVecGetArrayRead(c.dmP, c.Pl, &p));

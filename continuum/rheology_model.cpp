@@ -10,9 +10,9 @@ std::unique_ptr<RheologyModel> make_rheology_model(const Case& c, double bulk_de
   const std::string& m = c.rheology.model;
   if (m == "mu_of_I") return detail::make_mu_of_I(c, bulk_density);
   if (m == "mu_of_I_phi_of_I") return detail::make_phi_of_I(c);
+  if (m == "mu_of_I_dilatancy") return detail::make_mu_of_I_dilatancy(c);
   if (m == "nonlocal") return detail::make_nonlocal(c, bulk_density);
-  throw CaseError(c.source_path, "rheology.model",
-                  "unknown model \"" + m + "\" (allowed: \"mu_of_I\", \"mu_of_I_phi_of_I\", \"nonlocal\")");
+  throw CaseError(c.source_path, "rheology.model", "unknown model \"" + m + "\" (allowed: " + rheology_model_list() + ")");
 }
 
 double barker_ill_posedness(double mu, double I_dmu_dI) {

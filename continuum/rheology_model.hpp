@@ -3,6 +3,9 @@
 // (docs/physics.md section 11, docs/continuum-numerics.md section 10):
 //   mu_of_I           local incompressible mu(I) (rheology_mu_of_I.cpp; Jop, Forterre & Pouliquen 2006)
 //   mu_of_I_phi_of_I  compressible mu(I) with a dilatancy law Phi(I) (rheology_phi_of_I.cpp)
+//   mu_of_I_dilatancy compressible mu(I) whose phi relaxes to Phi(I) by a dilatancy rate law
+//                     (rheology_dilatancy.cpp; Roux & Radjai 1998, Pailha & Pouliquen 2009); the
+//                     phi field comes from continuum/dilatancy_transport.hpp
 //   nonlocal          nonlocal granular fluidity (rheology_nonlocal.cpp; Kamrin & Koval 2012,
 //                     Henann & Kamrin 2013); the fluidity field comes from continuum/fluidity.hpp
 // Units: d = 1, grain areal density rho = 1, g = 1; stress rho g d, shear rate sqrt(g/d),
@@ -75,6 +78,10 @@ class RheologyModel {
   }
 
   virtual bool compressible() const { return false; }
+  // K of the dilatancy rate law div u = K gammadot (phi - Phi(I)) (mu_of_I_dilatancy): phi is then a
+  // field transported with the grains and relaxed towards Phi(I) (dilatancy_transport.hpp), not
+  // Phi(I) itself. 0 (the default) for the models whose phi is packing_fraction(I).
+  virtual double dilatancy_rate() const { return 0.0; }
   virtual bool nonlocal() const { return false; }
   // The fluidity law of a nonlocal model; nullptr for local models.
   virtual const FluidityLaw* fluidity_law() const { return nullptr; }
@@ -107,6 +114,7 @@ Rheology checked_rheology(const Case& c);
 // make_rheology_model dispatches on rheology.model. Each throws CaseError naming its key.
 std::unique_ptr<RheologyModel> make_mu_of_I(const Case& c, double bulk_density);
 std::unique_ptr<RheologyModel> make_phi_of_I(const Case& c);
+std::unique_ptr<RheologyModel> make_mu_of_I_dilatancy(const Case& c);
 std::unique_ptr<RheologyModel> make_nonlocal(const Case& c, double bulk_density);
 }  // namespace detail
 

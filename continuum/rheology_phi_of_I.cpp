@@ -1,7 +1,5 @@
-// mu_of_I_phi_of_I: compressible mu(I) with the dilatancy law (docs/physics.md 11.2)
-//   Phi(I) = phi_max - (phi_max - phi_min) I / (I_phi + I),
-// linear at small I, Phi ~ phi_max - a I with a = (phi_max - phi_min) / I_phi (the form da Cruz et al.
-// 2005 measured for 2D disks), and bounded by phi_min at large I where a linear law would go negative.
+// mu_of_I_phi_of_I: compressible mu(I) with phi = Phi(I) (docs/physics.md 11.2; the law in
+// continuum/dilatancy_law.hpp).
 // Shear stress from the same mu(I) as mu_of_I (rheology.cpp, regularisation included); the isotropic
 // stress gets the bulk viscosity zeta = mu_b p / gammadot of Heyman et al. (2017), whose bound on mu_b
 // (with any strictly decreasing Phi) makes the compressible equations well posed.
@@ -10,6 +8,7 @@
 #include <sstream>
 
 #include "compare/case/case_file.hpp"
+#include "continuum/dilatancy_law.hpp"
 #include "continuum/rheology.hpp"
 #include "continuum/rheology_model.hpp"
 
@@ -17,24 +16,9 @@ namespace silo::continuum {
 
 namespace {
 
-struct Dilatancy {
-  double phi_max = 0.84, phi_min = 0.60, I_phi = 0.8;
-  double phi(double I) const {
-    if (!(I > 0)) return phi_max;
-    if (std::isinf(I)) return phi_min;
-    return phi_max - (phi_max - phi_min) * I / (I_phi + I);
-  }
-  // dPhi/dI = -(phi_max - phi_min) I_phi / (I_phi + I)^2 < 0 for phi_min < phi_max.
-  double slope(double I) const {
-    if (std::isinf(I)) return 0.0;
-    const double s = I_phi + std::max(I, 0.0);
-    return -(phi_max - phi_min) * I_phi / (s * s);
-  }
-};
-
 class PhiOfIModel final : public RheologyModel {
  public:
-  PhiOfIModel(const Rheology& r, const Dilatancy& law, double mu_b) : r_(r), law_(law), mu_b_(mu_b) {}
+  PhiOfIModel(const Rheology& r, const DilatancyLaw& law, double mu_b) : r_(r), law_(law), mu_b_(mu_b) {}
 
   std::string name() const override { return "mu_of_I_phi_of_I"; }
   std::string description() const override {
@@ -61,25 +45,15 @@ class PhiOfIModel final : public RheologyModel {
     return silo::continuum::inertial_number(r_, gammadot, p);
   }
   nlohmann::json parameters() const override {
-    return {{"model", name()},
-            {"mu_s", r_.mu_s},
-            {"mu_2", r_.mu_2},
-            {"I0", r_.I0},
-            {"eta_min", r_.eta_min},
-            {"eta_max", r_.eta_max},
-            {"p_min", r_.p_min},
-            {"regularisation", r_.barker_gray ? "barker_gray" : "clamp"},
-            {"phi_max", law_.phi_max},
-            {"phi_min", law_.phi_min},
-            {"I_phi", law_.I_phi},
-            {"dilatancy_slope_at_0", law_.slope(0.0)},
-            {"bulk_friction", mu_b_},
-            {"bulk_friction_bound", 2.0 * (1.0 - (r_.barker_gray ? 0.0 : r_.mu_s))}};
+    nlohmann::json j = detail::compressible_parameters(name(), r_, law_);
+    j["bulk_friction"] = mu_b_;
+    j["bulk_friction_bound"] = 2.0 * (1.0 - (r_.barker_gray ? 0.0 : r_.mu_s));
+    return j;
   }
 
  private:
   Rheology r_;
-  Dilatancy law_;
+  DilatancyLaw law_;
   double mu_b_;
 };
 
@@ -97,18 +71,12 @@ std::unique_ptr<RheologyModel> make_phi_of_I(const Case& c) {
   const RheologySpec& s = c.rheology;
   const std::string& f = c.source_path;
   const Rheology shear = checked_rheology(c);
-  if (!(s.phi_max > 0 && s.phi_max <= 1)) throw CaseError(f, "rheology.phi_max", "must be in (0, 1]");
-  if (!(s.phi_min > 0 && s.phi_min <= 1)) throw CaseError(f, "rheology.phi_min", "must be in (0, 1]");
-  if (!(s.I_phi > 0)) throw CaseError(f, "rheology.I_phi", "must be > 0");
   // Well-posedness (docs/physics.md 11.2). (1) Compressibility: Phi strictly decreasing, so that
   // the pressure depends on phi through I = Phi^-1(phi). With phi_min = phi_max the model is the
   // incompressible mu(I), ill posed for I outside its window (about 0.014 < I < 1.8 for the
   // literature parameters; Barker et al. 2015).
-  if (!(s.phi_min < s.phi_max))
-    throw CaseError(f, "rheology.phi_min",
-                    "must be below rheology.phi_max (" + num(s.phi_max) +
-                        "): the dilatancy slope must be negative for compressibility to regularise "
-                        "mu(I) (Heyman et al. 2017)");
+  const DilatancyLaw law = checked_dilatancy_law(
+      c, "the dilatancy slope must be negative for compressibility to regularise mu(I) (Heyman et al. 2017)");
   // (2) Heyman et al. (2017) in 2D: well posed when the bulk friction mu_b > 2 (1 - mu) at every
   // mu the law takes: mu >= mu_s for the Jop law, mu -> 0 as I -> 0 with the Barker-Gray branch.
   const double mu_low = s.regularisation == "barker_gray" ? 0.0 : s.mu_s;
@@ -118,7 +86,6 @@ std::unique_ptr<RheologyModel> make_phi_of_I(const Case& c) {
                     "must exceed 2 (1 - min mu) = " + num(bound) +
                         " (min mu = " + num(mu_low) +
                         "; Heyman et al. 2017, well-posedness of compressible mu(I) in 2D)");
-  const Dilatancy law{s.phi_max, s.phi_min, s.I_phi};
   return std::make_unique<PhiOfIModel>(shear, law, s.bulk_friction);
 }
 

@@ -25,6 +25,7 @@
 #include <petscksp.h>
 
 #include "continuum/anderson.hpp"
+#include "continuum/dilatancy_transport.hpp"
 #include "continuum/fluidity.hpp"
 #include "continuum/mac_grid.hpp"
 #include "continuum/stall_detector.hpp"
@@ -377,6 +378,68 @@ PetscErrorCode update_fluidity(SteadyCtx& c, FluiditySolver& solver, FluidityUpd
   PetscCall(refresh_cells(c, c.Gl));
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &dmax, 1, MPI_DOUBLE, MPI_MAX, c.comm));
   change = dmax / gmax;
+  PetscFunctionReturn(0);
+}
+
+// mu_of_I_dilatancy: the packing fraction transported and relaxed towards Phi(I)
+// (dilatancy_transport.hpp), on every rank from the gathered state. Phil holds Phi(I) of the
+// current state (compute_coefficients) on entry and the transported phi on return; phi_lag is the
+// previous iterate's phi (the relaxation term's lagged factor).
+PetscErrorCode transport_dilatancy(SteadyCtx& c, double K, Vec phi_lag, DilatancyTransport& out) {
+  PetscFunctionBeginUser;
+  const PetscInt nx = c.cfg.nx, ny = c.cfg.ny;
+  const std::size_t snx = static_cast<std::size_t>(nx), sny = static_cast<std::size_t>(ny);
+  const std::size_t nu = (snx + 1) * sny, nv = snx * (sny + 1), nc = snx * sny;
+  std::vector<double> loc(nu + nv + 3 * nc, 0.0), glob(loc.size());
+  double* const uf = loc.data();
+  double* const vf = uf + nu;
+  double* const gd = vf + nv;
+  double* const lag = gd + nc;
+  double* const eq = lag + nc;
+  Arr a, p, e, phi, pl;
+  PetscCall(DMStagVecGetArrayRead(c.dmV, c.Ul, &a));
+  PetscCall(DMStagVecGetArrayRead(c.dmP, c.Pl, &p));
+  PetscCall(DMStagVecGetArrayRead(c.dmC, c.Cl, &e));
+  PetscCall(DMStagVecGetArrayRead(c.dmP, c.Phil, &phi));
+  PetscCall(DMStagVecGetArrayRead(c.dmP, phi_lag, &pl));
+  for (PetscInt j = c.ys; j < c.ys + c.ym + c.ey; ++j)
+    for (PetscInt i = c.xs; i < c.xs + c.xm + c.ex; ++i) {
+      const std::size_t si = static_cast<std::size_t>(i), sj = static_cast<std::size_t>(j);
+      if (j < c.ys + c.ym) uf[sj * (snx + 1) + si] = a[j][i][c.sU];
+      if (i < c.xs + c.xm) vf[sj * snx + si] = a[j][i][c.sV];
+      if (i < c.xs + c.xm && j < c.ys + c.ym) {
+        const std::size_t q = sj * snx + si;
+        gd[q] = cell_shear_rate(c, a, p, e, i, j);
+        lag[q] = pl[j][i][c.sP];
+        eq[q] = phi[j][i][c.sP];
+      }
+    }
+  PetscCall(DMStagVecRestoreArrayRead(c.dmP, phi_lag, &pl));
+  PetscCall(DMStagVecRestoreArrayRead(c.dmP, c.Phil, &phi));
+  PetscCall(DMStagVecRestoreArrayRead(c.dmC, c.Cl, &e));
+  PetscCall(DMStagVecRestoreArrayRead(c.dmP, c.Pl, &p));
+  PetscCall(DMStagVecRestoreArrayRead(c.dmV, c.Ul, &a));
+  PetscCallMPI(MPI_Allreduce(loc.data(), glob.data(), static_cast<int>(glob.size()), MPI_DOUBLE, MPI_SUM, c.comm));
+  DilatancyInput in;
+  const auto take = [&](std::size_t from, std::size_t n) {
+    return std::vector<double>(glob.begin() + static_cast<std::ptrdiff_t>(from),
+                               glob.begin() + static_cast<std::ptrdiff_t>(from + n));
+  };
+  in.u_faces = take(0, nu);
+  if (c.periodic())  // no face at i = nx: it is face 0
+    for (std::size_t j = 0; j < sny; ++j) in.u_faces[j * (snx + 1) + snx] = in.u_faces[j * (snx + 1)];
+  in.v_faces = take(nu, nv);
+  in.shear_rate = take(nu + nv, nc);
+  in.phi_lag = take(nu + nv + nc, nc);
+  in.phi_eq = take(nu + nv + 2 * nc, nc);
+  in.K = K;
+  PetscCallCXX(out = transport_packing(DilatancyGrid{static_cast<int>(nx), static_cast<int>(ny), c.cfg.h, c.periodic()}, in));
+  Arr w;
+  PetscCall(DMStagVecGetArray(c.dmP, c.Phil, &w));
+  for (PetscInt j = c.ys; j < c.ys + c.ym; ++j)
+    for (PetscInt i = c.xs; i < c.xs + c.xm; ++i) w[j][i][c.sP] = out.phi[static_cast<std::size_t>(j * nx + i)];
+  PetscCall(DMStagVecRestoreArray(c.dmP, c.Phil, &w));
+  PetscCall(refresh_cells(c, c.Phil));
   PetscFunctionReturn(0);
 }
 
@@ -754,6 +817,7 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
     // The nonlocal model starts from g = 0 (eta = eta_max: at rest) and solves for g from the
     // second iteration on.
     const bool compressible = cfg.model && cfg.model->compressible();
+    const double dilatancy_K = compressible ? cfg.model->dilatancy_rate() : 0.0;
     Vec phi_old = nullptr, z_old = nullptr;
     if (compressible) {
       check(VecDuplicate(c.Phil, &phi_old), "VecDuplicate");
@@ -793,6 +857,14 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
         check(VecCopy(c.Zl, z_old), "VecCopy");
       }
       check(compute_coefficients(c), "compute_coefficients");
+      if (dilatancy_K > 0) {
+        DilatancyTransport t;
+        check(transport_dilatancy(c, dilatancy_K, phi_old, t), "transport_dilatancy");
+        if (!t.converged)
+          throw std::runtime_error("continuum steady solver: the packing-fraction transport of iteration " +
+                                   std::to_string(k) + " did not converge in " + std::to_string(t.sweeps) +
+                                   " Gauss-Seidel sweeps");
+      }
       // phi <- phi_old + w (Phi(I) - phi_old), and the bulk coefficient likewise: the density, the
       // continuity weights and the bulk stress follow I with under-relaxation (undamped, the
       // coupling oscillates in the outlet region).

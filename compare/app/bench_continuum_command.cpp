@@ -29,7 +29,7 @@ namespace siloapp {
 
 namespace {
 
-const std::vector<std::string> kModels{"mu_of_I", "mu_of_I_phi_of_I", "nonlocal"};
+const std::vector<std::string>& kModels = silo::rheology_model_names();
 
 struct BenchRun {
   std::string name, case_file, solver, model;

@@ -232,9 +232,9 @@ DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s
   silo::DischargeCalibrationOptions o;
   o.model = a.model.empty() ? points.front().c.rheology.model : a.model;
   {
-    const auto& models = {"mu_of_I", "mu_of_I_phi_of_I", "nonlocal"};
+    const auto& models = silo::rheology_model_names();
     if (std::find(models.begin(), models.end(), o.model) == models.end())
-      throw silo::CaseError("command line", "--model", "unknown model '" + o.model + "' (mu_of_I, mu_of_I_phi_of_I, nonlocal)");
+      throw silo::CaseError("command line", "--model", "unknown model '" + o.model + "' (" + silo::rheology_model_list() + ")");
   }
   o.targets = a.targets.empty() ? std::vector<std::string>{"m_f"} : split_list(a.targets);
   o.search_cell_size = a.search_cell_size;

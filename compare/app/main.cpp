@@ -340,7 +340,7 @@ int main(int argc, char** argv) {
                             "point to the DEM's observables (--targets)")
       ->check(CLI::IsMember({"cells", "discharge"}));
   calibrate_cmd->add_option("--model", calibrate_model,
-                            "continuum model to calibrate (mu_of_I, mu_of_I_phi_of_I, nonlocal) into "
+                            "continuum model to calibrate (" + silo::rheology_model_list() + ") into "
                             "DIR/calibration/MODEL/ (discharge: default the points' rheology.model); without "
                             "--model and --target, mu(I) from the cells into DIR/calibration/");
   calibrate_cmd->add_option("--targets", discharge.targets,

@@ -67,7 +67,7 @@ void add_calibration_choice_options(CLI::App* cmd, CalibrationChoice& c) {
                   "discharge (DIR/calibration/MODEL/, fitted to the DEM's m_f); default: the old mu(I) cell fit")
       ->check(CLI::IsMember({"cells", "discharge"}));
   cmd->add_option("--model", c.model,
-                  "with --calibrated: the model to calibrate (mu_of_I, mu_of_I_phi_of_I, nonlocal); discharge: "
+                  "with --calibrated: the model to calibrate (" + silo::rheology_model_list() + "); discharge: "
                   "default the case's rheology.model");
   c.min_I = cmd->get_option("--calibration-min-I");
 }
@@ -80,7 +80,7 @@ void check_calibration_choice(CalibrationChoice& c, bool calibrated) {
     throw silo::CaseError("command line", "--target", "cells needs --model (the model to calibrate)");
   const auto& models = silo::cell_calibration_models();
   if (!c.model.empty() && std::find(models.begin(), models.end(), c.model) == models.end())
-    throw silo::CaseError("command line", "--model", "'" + c.model + "' is not a model (mu_of_I, mu_of_I_phi_of_I, nonlocal)");
+    throw silo::CaseError("command line", "--model", "'" + c.model + "' is not a model (" + silo::rheology_model_list() + ")");
 }
 
 nlohmann::json AppliedCalibration::identity() const {

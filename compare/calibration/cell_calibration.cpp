@@ -80,6 +80,8 @@ struct ModelFit {
 const std::vector<ModelFit>& model_fits() {
   static const std::vector<ModelFit> table{{"mu_of_I", fit_nothing_more},
                                            {"mu_of_I_phi_of_I", fit_dilatancy_cells},
+                                           // its Phi(I) only: K would need the cells' div u
+                                           {"mu_of_I_dilatancy", fit_dilatancy_cells},
                                            {"nonlocal", fit_nonlocal_cells}};
   return table;
 }

@@ -61,7 +61,8 @@ struct CellCalibration {
   const FitParameter& at(const std::string& key) const;
 };
 
-// "mu_of_I", "mu_of_I_phi_of_I", "nonlocal": the models a cell calibration knows.
+// The models a cell calibration knows (every rheology_model_names() entry; mu_of_I_dilatancy by its
+// Phi(I) alone, its K being a rate the cells do not resolve).
 const std::vector<std::string>& cell_calibration_models();
 
 // Fits `model` to the pooled flowing cells of `sets`. Throws std::invalid_argument for an unknown

@@ -896,6 +896,7 @@ std::vector<std::string> default_free_parameters(const std::string& model) {
   // mu_s sets the stagnant zones and the stresses; A the nonlocal spreading of the flow.
   if (model == "nonlocal") return {"rheology.mu_2", "rheology.nonlocal_A", "rheology.mu_s"};
   if (model == "mu_of_I_phi_of_I") return {"rheology.mu_2", "rheology.phi_min", "rheology.mu_s"};
+  if (model == "mu_of_I_dilatancy") return {"rheology.mu_2", "rheology.phi_min", "rheology.dilatancy_K"};
   return {"rheology.mu_2", "rheology.mu_s", "rheology.I0"};
 }
 

@@ -6,8 +6,22 @@
 #include <cstdint>
 #include <map>
 #include <string>
+#include <vector>
 
 namespace silo {
+
+// The values of rheology.model, one model file each (continuum/rheology_model.hpp): the case
+// schema, the commands' checks and their help list them from here.
+inline const std::vector<std::string>& rheology_model_names() {
+  static const std::vector<std::string> names{"mu_of_I", "mu_of_I_phi_of_I", "mu_of_I_dilatancy", "nonlocal"};
+  return names;
+}
+// "a, b, c": the names for a message.
+inline std::string rheology_model_list() {
+  std::string s;
+  for (const auto& n : rheology_model_names()) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
 
 struct SiloSpec {
   double width = 40.0;        // W [d]
@@ -68,12 +82,14 @@ struct RheologySpec {
   std::string regularisation = "clamp";  // "clamp" or "barker_gray" (partial, Barker & Gray 2017)
   double barker_gray_alpha = 1.9;
   // The model (continuum/rheology_model.hpp, docs/physics.md section 11).
-  std::string model = "mu_of_I";  // "mu_of_I", "mu_of_I_phi_of_I" or "nonlocal"
-  // mu_of_I_phi_of_I: phi = phi_max - (phi_max - phi_min) I / (I_phi + I), bulk friction mu_b.
+  std::string model = "mu_of_I";  // one of rheology_model_names()
+  // mu_of_I_phi_of_I and mu_of_I_dilatancy: Phi(I) = phi_max - (phi_max - phi_min) I / (I_phi + I);
+  // mu_of_I_phi_of_I: bulk friction mu_b; mu_of_I_dilatancy: div u = K gammadot (phi - Phi(I)).
   double phi_max = 0.84;
   double phi_min = 0.60;
   double I_phi = 0.8;
   double bulk_friction = 1.5;
+  double dilatancy_K = 5.0;
   // nonlocal: xi = A d / sqrt(|mu - mu_s|) capped at xi_max, g_loc from mu = mu_s + b I.
   double nonlocal_A = 0.48;
   double nonlocal_b = 0;           // 0 = (mu_2 - mu_s) / I0, the Jop law's slope at I = 0

@@ -194,14 +194,16 @@ const std::vector<KeyDef>& schema() {
                          "alpha of the Barker-Gray partial regularisation"));
     k.push_back(make_key("rheology", "model", &C::rheology, &RheologySpec::model, "", Range{},
                          "continuum rheology model (docs/physics.md section 11)",
-                         {"mu_of_I", "mu_of_I_phi_of_I", "nonlocal"}));
+                         rheology_model_names()));
     k.push_back(make_key("rheology", "phi_max", &C::rheology, &RheologySpec::phi_max, "1",
-                         open_closed(0, 1), "mu_of_I_phi_of_I: packing fraction Phi(0) of slow flow"));
+                         open_closed(0, 1), "mu_of_I_phi_of_I, mu_of_I_dilatancy: packing fraction Phi(0) of slow flow"));
     k.push_back(make_key("rheology", "phi_min", &C::rheology, &RheologySpec::phi_min, "1",
                          open_closed(0, 1),
-                         "mu_of_I_phi_of_I: packing fraction Phi(inf); below phi_max"));
+                         "mu_of_I_phi_of_I, mu_of_I_dilatancy: packing fraction Phi(inf); below phi_max"));
     k.push_back(make_key("rheology", "I_phi", &C::rheology, &RheologySpec::I_phi, "1", positive(),
-                         "mu_of_I_phi_of_I: inertial number scale of the dilatancy law"));
+                         "mu_of_I_phi_of_I, mu_of_I_dilatancy: inertial number scale of Phi(I)"));
+    k.push_back(make_key("rheology", "dilatancy_K", &C::rheology, &RheologySpec::dilatancy_K, "1", positive(),
+                         "mu_of_I_dilatancy: K of the dilatancy rate law div u = K gammadot (phi - Phi(I))"));
     k.push_back(make_key("rheology", "bulk_friction", &C::rheology, &RheologySpec::bulk_friction,
                          "1", non_negative(),
                          "mu_of_I_phi_of_I: bulk friction mu_b, zeta = mu_b p / gammadot; "

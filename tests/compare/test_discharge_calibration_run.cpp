@@ -68,6 +68,12 @@ TEST(DischargeCalibrationRun, NonlocalRoundTripRecoversTheAmplitude) {
   round_trip("nonlocal", "rheology.nonlocal_A", 0.48, 0.8);
 }
 
+// The dilatancy rate model through its critical state's phi_min, which sets the outlet density
+// and so m_f (its K moves m_f by 0.2 % from 1 to 5 on the demo: not identifiable from m_f).
+TEST(DischargeCalibrationRun, DilatancyRateRoundTripRecoversPhiMin) {
+  round_trip("mu_of_I_dilatancy", "rheology.phi_min", 0.60, 0.66);
+}
+
 TEST(DischargeCalibrationRun, UnderMpirunEachRankCachesItsSolvesAndTheFitIsTheSerialOne) {
   const fs::path dir = make_synthetic("mpi", "mu_of_I", "rheology.mu_2", 0.75, {4, 6, 8});
   std::ofstream(dir / "start.toml") << "[rheology]\nmu_2 = 0.6\n";

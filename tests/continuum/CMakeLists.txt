@@ -21,3 +21,5 @@ siloflow_add_test(continuum_model_verify_test SOURCES model_verify_test.cpp pets
 siloflow_add_test(continuum_viscous_tangent_test SOURCES viscous_tangent_test.cpp petsc_main.cpp LABELS unit
                   LIBS silo::continuum NO_GTEST_MAIN TIMEOUT 120)
 siloflow_add_test(continuum_stall_detector_test SOURCES stall_detector_test.cpp LABELS unit LIBS silo::continuum)
+siloflow_add_test(continuum_dilatancy_transport_test SOURCES dilatancy_transport_test.cpp LABELS unit
+                  LIBS silo::continuum)

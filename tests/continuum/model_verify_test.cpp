@@ -70,15 +70,16 @@ double u_error(const sc::SolverOutput& o, F exact) {
 struct PhiLayerError {
   double u = 0, phi = 0, u_surface = 0, phi_exact = 0;
 };
-PhiLayerError phi_layer(int n) {
+PhiLayerError phi_layer(int n, const char* model = "mu_of_I_phi_of_I") {
   const double Hl = 4.0, th = std::atan(kTan);
-  const silo::Case k = layer_case("mu_of_I_phi_of_I");
-  const sc::SolverConfig c = layer_config(k, n, Hl, k.rheology.phi_max);
+  const silo::Case k = layer_case(model);
+  sc::SolverConfig c = layer_config(k, n, Hl, k.rheology.phi_max);
+  c.max_picard_iterations = 2000;  // N = 8 meets kPicard after ~600 (measured)
   const double I_t = c.rheology.I0 * (kTan - c.rheology.mu_s) / (c.rheology.mu_2 - kTan);
   const double phi_t = c.model->packing_fraction(I_t);
   std::ostringstream log;
   const sc::SolverOutput o = sc::solve_steady(c, log);
-  EXPECT_TRUE(o.converged) << "N = " << n << "\n" << log.str();
+  EXPECT_TRUE(o.converged) << model << ", N = " << n << "\n" << log.str();
   const double kk = (2.0 / 3.0) * I_t * std::sqrt(phi_t * std::cos(th));
   PhiLayerError e;
   e.u = u_error(o, [&](double y) { return kk * (std::pow(Hl, 1.5) - std::pow(Hl - y, 1.5)); });
@@ -185,6 +186,84 @@ TEST(ModelVerify, CompressibleInclinedLayerConverges) {
   EXPECT_LT(e16.phi, e8.phi);
   EXPECT_LT(e32.phi, e16.phi);
   EXPECT_LT(e32.phi, 1e-3 * e32.phi_exact);
+}
+
+// mu_of_I_dilatancy on the periodic inclined layer: no grain crosses a row (v = 0), so the rate
+// law's transport leaves phi = Phi(I) wherever the layer shears: the closed form of the
+// compressible layer above, here with phi a transported field.
+TEST(ModelVerify, DilatancyRateInclinedLayerConvergesAtSecondOrder) {
+  const char* m = "mu_of_I_dilatancy";
+  const PhiLayerError e8 = phi_layer(8, m), e16 = phi_layer(16, m), e32 = phi_layer(32, m);
+  const double p1 = order(e8.u, e16.u), p2 = order(e16.u, e32.u);
+  std::printf("dilatancy-rate layer: Phi(I_theta) %.5f, u Linf errors %.3e %.3e %.3e (surface %.3f), orders %.3f "
+              "%.3f; phi Linf errors %.2e %.2e %.2e\n",
+              e8.phi_exact, e8.u, e16.u, e32.u, e32.u_surface, p1, p2, e8.phi, e16.phi, e32.phi);
+  // The incompressible Bagnold test's orders (2.17, 2.05): the density only rescales the weight.
+  EXPECT_GT(p1, 1.7);
+  EXPECT_GT(p2, 1.7);
+  EXPECT_LT(e32.u / e32.u_surface, 5e-3);
+  // phi = Phi of the discrete I, whose error converges at first order here (measured orders 1.24,
+  // 1.12), where u's is second order.
+  EXPECT_GT(order(e8.phi, e16.phi), 0.9);
+  EXPECT_GT(order(e16.phi, e32.phi), 0.9);
+  EXPECT_LT(e32.phi, 0.01 * e32.phi_exact);
+}
+
+// mu_of_I_dilatancy on the smoke silo: mass of rho phi conserved (orifice outflow = inflow through
+// the top), the outflow dilated, and the steady state obeys the model's rate law in every cell,
+// div_h u = K gammadot (phi - Phi(I)) with div_h u from the faces (dilatancy_transport.hpp: the
+// summed upwind rows at a fixed point).
+TEST(ModelVerify, DilatancyRateSiloConservesMassAndHoldsTheRateLawInEveryCell) {
+  silo::Case k = sv::smoke_silo("smoke_dilatancy");
+  k.continuum.solver = "steady";
+  k.continuum.picard_tolerance = 1e-9;
+  k.continuum.grid_error = false;
+  k.rheology.model = "mu_of_I_dilatancy";
+  k.rheology.dilatancy_K = 3;
+  std::ostringstream log;
+  sc::SolverState state;
+  const sc::ContinuumResult r = sc::run(k, log, &state);
+  const auto& s = r.summary;
+  ASSERT_TRUE(s["converged"].get<bool>()) << log.str();
+  ASSERT_TRUE(state);
+  const sc::SolverOutput& o = *state;
+  const double out = s["mass_flow_rate"].get<double>(), in = s["mass_flow_rate_in"].get<double>();
+  // The summed continuity rows leave outflow - inflow: zero to the Picard tolerance (1e-9) times
+  // the flux, and the linear solves' rtol (1e-4) of a residual that has fallen to the same size.
+  EXPECT_GT(out, 0.0);
+  EXPECT_NEAR(out, in, 1e-6 * out);
+  const auto model = sc::make_rheology_model(k, 0.84);
+  const double h = o.h;
+  double worst = 0, div_max = 0, phi_out = 0, flux = 0, bulk = 0;
+  for (int j = 0; j < o.ny; ++j)
+    for (int i = 0; i < o.nx; ++i) {
+      const std::size_t q = static_cast<std::size_t>(j * o.nx + i);
+      const double ue = o.u_faces[static_cast<std::size_t>(j * o.nux + i + 1)], uw = o.u_faces[static_cast<std::size_t>(j * o.nux + i)];
+      const double vn = o.v_faces[static_cast<std::size_t>((j + 1) * o.nx + i)], vs = o.v_faces[q];
+      const double div = (ue - uw + vn - vs) / h;
+      // The model's shear rate is the deviator's, sqrt(2 D:D - (div u)^2); the output's is sqrt(2 D:D).
+      const double gd = std::sqrt(std::max(0.0, o.shear_rate[q] * o.shear_rate[q] - div * div));
+      const double pc = std::max(o.p[q], k.rheology.p_min);
+      const double Phi = model->packing_fraction(model->inertial_number(gd, pc));
+      const double law = k.rheology.dilatancy_K * gd * (o.phi[q] - Phi);
+      worst = std::max(worst, std::abs(div - law));
+      div_max = std::max(div_max, std::abs(div));
+      if (j == 0 && std::abs(o.x0 + (i + 0.5) * h) < 0.5 * k.silo.orifice) {
+        phi_out += o.phi[q] * -vs;
+        flux += -vs;
+      }
+      if (j == o.ny - 3) bulk += o.phi[q] / o.nx;
+    }
+  phi_out /= flux;
+  std::printf("dilatancy-rate smoke silo: %lld iterations, m_f %.6f (in %.6f), outlet phi %.4f, bulk phi %.4f, "
+              "max |div u| %.3e, max |div u - K gammadot (phi - Phi)| %.3e\n",
+              static_cast<long long>(s["steps"].get<std::int64_t>()), out, in, phi_out, bulk, div_max, worst);
+  // Dilation where the grains leave, compaction-free bulk.
+  EXPECT_LT(phi_out, bulk);
+  EXPECT_GT(div_max, 0.0);
+  // The rate law to the iteration's size: the state moves by < 1e-9 of |u| per iteration, and the
+  // output's shear rate is the final state's, one update after the transport's.
+  EXPECT_LT(worst, 1e-5 * div_max);
 }
 
 TEST(ModelVerify, CompressibleSiloConservesMassAndDilatesAtTheOrifice) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -121,6 +122,27 @@ TEST(RheologyModel, DilatancyLawValuesLimitsAndSlope) {
   EXPECT_DOUBLE_EQ(m->bulk_viscosity(0.5, 0.0), 0.0);  // unconfined
 }
 
+// mu_of_I_dilatancy: the critical state is mu_of_I_phi_of_I's Phi(I); the shear law mu_of_I's; no
+// bulk viscosity; K the rate of its dilatancy law.
+TEST(RheologyModel, DilatancyRateModelSharesPhiAndMuAndCarriesK) {
+  const auto m = model({"rheology.model=\"mu_of_I_dilatancy\"", "rheology.dilatancy_K=3.5"});
+  ASSERT_EQ(m->name(), "mu_of_I_dilatancy");
+  EXPECT_TRUE(m->compressible());
+  EXPECT_DOUBLE_EQ(m->dilatancy_rate(), 3.5);
+  const auto enslaved = model({"rheology.model=\"mu_of_I_phi_of_I\""});
+  EXPECT_DOUBLE_EQ(enslaved->dilatancy_rate(), 0.0);
+  const auto local = model({});
+  for (double I : {0.0, 1e-3, 0.3, 0.8, 5.0}) {
+    EXPECT_EQ(m->packing_fraction(I), enslaved->packing_fraction(I)) << I;
+    EXPECT_EQ(m->packing_fraction_derivative(I), enslaved->packing_fraction_derivative(I)) << I;
+  }
+  for (double gd : {1e-3, 0.1, 2.0}) {
+    EXPECT_EQ(m->viscosity(gd, 3.0, std::nan("")), local->viscosity(gd, 3.0, std::nan("")));
+    EXPECT_EQ(m->bulk_viscosity(gd, 3.0), 0.0);
+  }
+  EXPECT_EQ(m->parameters().at("dilatancy_K").get<double>(), 3.5);
+}
+
 TEST(RheologyModel, NonlocalFluidityLaw) {
   const auto m = model({"rheology.model=\"nonlocal\""});
   ASSERT_TRUE(m->nonlocal());
@@ -167,6 +189,14 @@ TEST(RheologyModel, BadParametersNameTheKey) {
   EXPECT_EQ(error_key(case_with({phi, "rheology.bulk_friction=1.37"})), "");
   EXPECT_EQ(error_key(case_with({phi, "rheology.regularisation=\"barker_gray\""})), "rheology.bulk_friction");
   EXPECT_EQ(error_key(case_with({phi, "rheology.regularisation=\"barker_gray\"", "rheology.bulk_friction=2.1"})), "");
+  const std::string dil = "rheology.model=\"mu_of_I_dilatancy\"";
+  EXPECT_EQ(error_key(case_with({dil})), "");
+  EXPECT_EQ(error_key(case_with({dil, "rheology.phi_min=0.84"})), "rheology.phi_min");
+  silo::Case dk = case_with({dil});
+  dk.rheology.dilatancy_K = 0;  // past the schema's range (a Case built in code)
+  EXPECT_EQ(error_key(dk), "rheology.dilatancy_K");
+  dk.rheology.dilatancy_K = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(error_key(dk), "rheology.dilatancy_K");
   const std::string nl = "rheology.model=\"nonlocal\"";
   EXPECT_EQ(error_key(case_with({nl})), "");
   EXPECT_EQ(error_key(case_with({nl, "rheology.regularisation=\"barker_gray\""})), "rheology.regularisation");
@@ -207,6 +237,8 @@ TEST(RheologyModel, CommandLineExitsWithTwoNamingTheKey) {
       {"--set rheology.model=mu_of_I_phi_of_I --set rheology.phi_min=0.9", "rheology.phi_min"},
       {"--set rheology.model=mu_of_I_phi_of_I --set rheology.bulk_friction=0.5", "rheology.bulk_friction"},
       {"--set rheology.model=mu_of_I_phi_of_I --set rheology.I_phi=0", "rheology.I_phi"},
+      {"--set rheology.model=mu_of_I_dilatancy --set rheology.dilatancy_K=0", "rheology.dilatancy_K"},
+      {"--set rheology.model=mu_of_I_dilatancy --set rheology.phi_max=0.5", "rheology.phi_min"},
       {"--set rheology.model=nonlocal --set rheology.nonlocal_A=-1", "rheology.nonlocal_A"},
       {"--set rheology.model=nonlocal --set rheology.nonlocal_xi_max=0", "rheology.nonlocal_xi_max"},
       {"--set rheology.model=nonlocal --set rheology.fluidity_boundary=dirichlet", "rheology.fluidity_boundary"},
@@ -217,7 +249,8 @@ TEST(RheologyModel, CommandLineExitsWithTwoNamingTheKey) {
     EXPECT_EQ(code, 2) << b.sets << "\n" << err;
     EXPECT_NE(err.find(b.key), std::string::npos) << b.sets << "\n" << err;
   }
-  for (const char* good : {"--set rheology.model=mu_of_I_phi_of_I", "--set rheology.model=nonlocal"}) {
+  for (const char* good : {"--set rheology.model=mu_of_I_phi_of_I", "--set rheology.model=mu_of_I_dilatancy",
+                           "--set rheology.model=nonlocal"}) {
     const auto [code, err] = check_with(good);
     EXPECT_EQ(code, 0) << good << "\n" << err;
   }
