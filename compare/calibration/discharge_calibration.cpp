@@ -906,7 +906,8 @@ std::optional<std::pair<double, double>> default_bounds(const std::string& key) 
       {"rheology.I0", {0.01, 5.0}},            {"rheology.nonlocal_A", {0.05, 5.0}},
       {"rheology.phi_max", {0.5, 0.95}},       {"rheology.phi_min", {0.3, 0.9}},
       {"rheology.I_phi", {0.01, 5.0}},         {"rheology.bulk_friction", {0.0, 10.0}},
-      {"continuum.wall_friction_limit", {0.05, 1.0}}, {"continuum.wall_slip_velocity", {0.01, 10.0}}};
+      {"continuum.wall_friction_limit", {0.05, 1.0}}, {"continuum.wall_slip_velocity", {0.01, 10.0}},
+      {"rheology.dilatancy_K", {0.1, 100.0}}};
   if (auto it = b.find(key); it != b.end()) return it->second;
   return std::nullopt;
 }

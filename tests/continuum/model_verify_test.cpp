@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -87,6 +88,21 @@ PhiLayerError phi_layer(int n, const char* model = "mu_of_I_phi_of_I") {
   e.u_surface = kk * std::pow(Hl, 1.5);
   e.phi_exact = phi_t;
   return e;
+}
+
+// The compressible layer at N = 8, 16, 32 for `model`, with u's observed order asserted: the same
+// discretisation as the incompressible Bagnold test (orders 2.17, 2.05), the density only rescales
+// the weight, so second order and an error < 0.5 % of the surface velocity at 32 cells.
+std::array<PhiLayerError, 3> second_order_layer(const char* model) {
+  const PhiLayerError e8 = phi_layer(8, model), e16 = phi_layer(16, model), e32 = phi_layer(32, model);
+  const double p1 = order(e8.u, e16.u), p2 = order(e16.u, e32.u);
+  std::printf("%s layer: Phi(I_theta) %.5f, u Linf errors %.3e %.3e %.3e (surface %.3f), orders %.3f %.3f; "
+              "phi Linf errors %.2e %.2e %.2e\n",
+              model, e8.phi_exact, e8.u, e16.u, e32.u, e32.u_surface, p1, p2, e8.phi, e16.phi, e32.phi);
+  EXPECT_GT(p1, 1.7) << model;
+  EXPECT_GT(p2, 1.7) << model;
+  EXPECT_LT(e32.u / e32.u_surface, 5e-3) << model;
+  return {e8, e16, e32};
 }
 
 // ---- nonlocal model: 1D reference of the inclined layer ----
@@ -172,17 +188,9 @@ TEST(ModelVerify, CompressibleInclinedLayerConverges) {
   // lagged phi = Phi(I)). Remove the skip once the phi under-relaxation in
   // continuum/steady_solver.cpp makes N = 8, 16 and 32 converge.
   GTEST_SKIP() << "steady solver: compressible inclined layer does not converge at N >= 16 (lagged phi cycle)";
-  const PhiLayerError e8 = phi_layer(8), e16 = phi_layer(16), e32 = phi_layer(32);
-  const double p1 = order(e8.u, e16.u), p2 = order(e16.u, e32.u);
-  std::printf("phi(I) layer: Phi(I_theta) %.5f, u Linf errors %.3e %.3e %.3e (surface %.3f), orders %.3f "
-              "%.3f; phi Linf errors %.2e %.2e %.2e\n",
-              e8.phi_exact, e8.u, e16.u, e32.u, e32.u_surface, p1, p2, e8.phi, e16.phi, e32.phi);
-  // The same discretisation as the incompressible Bagnold test (orders 2.17, 2.05), the density
-  // only rescales the weight: second order, error < 0.5 % of the surface velocity at 32 cells.
-  EXPECT_GT(p1, 1.7);
-  EXPECT_GT(p2, 1.7);
-  EXPECT_LT(e32.u / e32.u_surface, 5e-3);
-  // phi = Phi(I) of the discrete I, which is uniform to the discretisation error: phi converges.
+  const auto [e8, e16, e32] = second_order_layer("mu_of_I_phi_of_I");
+  // phi = Phi(I) of the discrete I, which is uniform to the discretisation error: phi converges
+  // (the transported phi of mu_of_I_dilatancy, below, converges at first order on this layer).
   EXPECT_LT(e16.phi, e8.phi);
   EXPECT_LT(e32.phi, e16.phi);
   EXPECT_LT(e32.phi, 1e-3 * e32.phi_exact);
@@ -192,16 +200,7 @@ TEST(ModelVerify, CompressibleInclinedLayerConverges) {
 // law's transport leaves phi = Phi(I) wherever the layer shears: the closed form of the
 // compressible layer above, here with phi a transported field.
 TEST(ModelVerify, DilatancyRateInclinedLayerConvergesAtSecondOrder) {
-  const char* m = "mu_of_I_dilatancy";
-  const PhiLayerError e8 = phi_layer(8, m), e16 = phi_layer(16, m), e32 = phi_layer(32, m);
-  const double p1 = order(e8.u, e16.u), p2 = order(e16.u, e32.u);
-  std::printf("dilatancy-rate layer: Phi(I_theta) %.5f, u Linf errors %.3e %.3e %.3e (surface %.3f), orders %.3f "
-              "%.3f; phi Linf errors %.2e %.2e %.2e\n",
-              e8.phi_exact, e8.u, e16.u, e32.u, e32.u_surface, p1, p2, e8.phi, e16.phi, e32.phi);
-  // The incompressible Bagnold test's orders (2.17, 2.05): the density only rescales the weight.
-  EXPECT_GT(p1, 1.7);
-  EXPECT_GT(p2, 1.7);
-  EXPECT_LT(e32.u / e32.u_surface, 5e-3);
+  const auto [e8, e16, e32] = second_order_layer("mu_of_I_dilatancy");
   // phi = Phi of the discrete I, whose error converges at first order here (measured orders 1.24,
   // 1.12), where u's is second order.
   EXPECT_GT(order(e8.phi, e16.phi), 0.9);
