@@ -191,6 +191,11 @@ double point_viscosity(const MacGrid& c, double gd, double p, double g) {
   return c.cfg.model ? c.cfg.model->viscosity(gd, p, g) : eta_eff(c.cfg.rheology, gd, p);
 }
 
+double critical_packing(const MacGrid& c, double gd, double p) {
+  const RheologyModel& m = *c.cfg.model;
+  return m.packing_fraction(m.inertial_number(gd, c.phi_floor ? std::max(p, c.cfg.rheology.p_min) : p));
+}
+
 PetscErrorCode compute_coefficients(MacGrid& c) {
   PetscFunctionBeginUser;
   const RheologyModel* model = c.cfg.model.get();
@@ -209,7 +214,9 @@ PetscErrorCode compute_coefficients(MacGrid& c) {
       e[j][i][c.sEc] = point_viscosity(c, gd, pc, gl[j][i][c.sP]);
       if (compressible) {
         const double pf = c.phi_floor ? std::max(pc, c.cfg.rheology.p_min) : pc;
-        phi[j][i][c.sP] = model->packing_fraction(model->inertial_number(gd, pf));
+        // A transported phi (mu_of_I_dilatancy) is the steady solver's field, relaxed towards this
+        // Phi(I) there (dilatancy_transport.hpp); every other compressible model's phi is Phi(I).
+        if (!(model->dilatancy_rate() > 0)) phi[j][i][c.sP] = critical_packing(c, gd, pc);
         // The viscous operator carries 2 eta D = 2 eta D' + eta (div u) 1: the bulk term adds the
         // rest of zeta (div u) 1.
         z[j][i][c.sP] = model->bulk_viscosity(gd, pf) - e[j][i][c.sEc];
@@ -527,19 +534,7 @@ PetscErrorCode gather(MacGrid& c, SolverOutput& o) {
   constexpr int kCell = 12;
   const std::size_t nu = static_cast<std::size_t>(o.nux * ny), nv = static_cast<std::size_t>(nx * (ny + 1));
   std::vector<double> buf(kCell * nc + nu + nv, 0.0), out(buf.size());
-  // mu_of_I_dilatancy's phi is a transported field (dilatancy_transport.hpp) that
-  // compute_coefficients would reset to Phi(I): it is kept as the solver left it.
-  const bool transported_phi = c.cfg.model && c.cfg.model->compressible() && c.cfg.model->dilatancy_rate() > 0;
-  Vec kept_phi = nullptr;
-  if (transported_phi) {
-    PetscCall(VecDuplicate(c.Phil, &kept_phi));
-    PetscCall(VecCopy(c.Phil, kept_phi));
-  }
   PetscCall(compute_coefficients(c));
-  if (transported_phi) {
-    PetscCall(VecCopy(kept_phi, c.Phil));
-    PetscCall(VecDestroy(&kept_phi));
-  }
   Arr a, p, e, z, phi, gl;
   PetscCall(DMStagVecGetArrayRead(c.dmV, c.Ul, &a));
   PetscCall(DMStagVecGetArrayRead(c.dmP, c.Pl, &p));

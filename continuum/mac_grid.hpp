@@ -143,7 +143,11 @@ PetscErrorCode create_grid(MacGrid& c);
 PetscErrorCode destroy_grid(MacGrid& c);
 // Rest, with the hydrostatic pressure p = rho_b |g_y| (y_top - y).
 PetscErrorCode init_state(MacGrid& c);
-// eta_c on cells and eta_v on vertices from the lagged Ul, Pl (and Gl for the nonlocal model).
+// Phi(I) of a compressible model at cell shear rate gd and pressure p (at max(p, p_min) with
+// phi_floor, continuous across p = 0).
+double critical_packing(const MacGrid& c, double gd, double p);
+// eta_c on cells and eta_v on vertices from the lagged Ul, Pl (and Gl for the nonlocal model);
+// a compressible model's phi = Phi(I) and bulk term, except a transported phi (left as it is).
 PetscErrorCode compute_coefficients(MacGrid& c);
 // Adds scale * div(2 eta D(u)) rows (boundary-condition rows: 0) of the velocity unknowns into M,
 // a matrix of `dm` (dmV, or a DM with the same face layout plus more dofs). No assembly.

@@ -381,11 +381,11 @@ PetscErrorCode update_fluidity(SteadyCtx& c, FluiditySolver& solver, FluidityUpd
   PetscFunctionReturn(0);
 }
 
-// mu_of_I_dilatancy: the packing fraction transported and relaxed towards Phi(I)
-// (dilatancy_transport.hpp), on every rank from the gathered state. Phil holds Phi(I) of the
-// current state (compute_coefficients) on entry and the transported phi on return; phi_lag is the
-// previous iterate's phi (the relaxation term's lagged factor).
-PetscErrorCode transport_dilatancy(SteadyCtx& c, double K, Vec phi_lag, DilatancyTransport& out) {
+// mu_of_I_dilatancy: the packing fraction transported and relaxed towards Phi(I) of the current
+// state (dilatancy_transport.hpp), on every rank from the gathered state. Phil holds the previous
+// iterate's phi on entry (the relaxation term's lagged factor; compute_coefficients leaves a
+// transported phi alone) and the transported phi on return.
+PetscErrorCode transport_dilatancy(SteadyCtx& c, double K, DilatancyTransport& out) {
   PetscFunctionBeginUser;
   const PetscInt nx = c.cfg.nx, ny = c.cfg.ny;
   const std::size_t snx = static_cast<std::size_t>(nx), sny = static_cast<std::size_t>(ny);
@@ -396,12 +396,11 @@ PetscErrorCode transport_dilatancy(SteadyCtx& c, double K, Vec phi_lag, Dilatanc
   double* const gd = vf + nv;
   double* const lag = gd + nc;
   double* const eq = lag + nc;
-  Arr a, p, e, phi, pl;
+  Arr a, p, e, phi;
   PetscCall(DMStagVecGetArrayRead(c.dmV, c.Ul, &a));
   PetscCall(DMStagVecGetArrayRead(c.dmP, c.Pl, &p));
   PetscCall(DMStagVecGetArrayRead(c.dmC, c.Cl, &e));
   PetscCall(DMStagVecGetArrayRead(c.dmP, c.Phil, &phi));
-  PetscCall(DMStagVecGetArrayRead(c.dmP, phi_lag, &pl));
   for (PetscInt j = c.ys; j < c.ys + c.ym + c.ey; ++j)
     for (PetscInt i = c.xs; i < c.xs + c.xm + c.ex; ++i) {
       const std::size_t si = static_cast<std::size_t>(i), sj = static_cast<std::size_t>(j);
@@ -410,11 +409,10 @@ PetscErrorCode transport_dilatancy(SteadyCtx& c, double K, Vec phi_lag, Dilatanc
       if (i < c.xs + c.xm && j < c.ys + c.ym) {
         const std::size_t q = sj * snx + si;
         gd[q] = cell_shear_rate(c, a, p, e, i, j);
-        lag[q] = pl[j][i][c.sP];
-        eq[q] = phi[j][i][c.sP];
+        lag[q] = phi[j][i][c.sP];
+        eq[q] = critical_packing(c, gd[q], p[j][i][c.sP]);
       }
     }
-  PetscCall(DMStagVecRestoreArrayRead(c.dmP, phi_lag, &pl));
   PetscCall(DMStagVecRestoreArrayRead(c.dmP, c.Phil, &phi));
   PetscCall(DMStagVecRestoreArrayRead(c.dmC, c.Cl, &e));
   PetscCall(DMStagVecRestoreArrayRead(c.dmP, c.Pl, &p));
@@ -859,7 +857,7 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
       check(compute_coefficients(c), "compute_coefficients");
       if (dilatancy_K > 0) {
         DilatancyTransport t;
-        check(transport_dilatancy(c, dilatancy_K, phi_old, t), "transport_dilatancy");
+        check(transport_dilatancy(c, dilatancy_K, t), "transport_dilatancy");
         if (!t.converged)
           throw std::runtime_error("continuum steady solver: the packing-fraction transport of iteration " +
                                    std::to_string(k) + " did not converge in " + std::to_string(t.sweeps) +
