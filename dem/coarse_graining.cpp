@@ -27,7 +27,7 @@ CoarseSums::CoarseSums(const FieldGrid& g, SumsLayout l)
       layout(l),
       cells(channels(l) * g.size(), 0.0),
       base_fy(g.nx, 0.0),
-      wall(kWallChannels * g.ny + kWallTotals, 0.0) {}
+      wall(wall_size(g.ny), 0.0) {}
 
 void CoarseSums::add(const CoarseSums& other) {
   if (other.layout != layout || other.cells.size() != cells.size())
@@ -72,7 +72,8 @@ void add_branch(CoarseSums& sums, double px, double py, double qx, double qy, do
 
 // One side-wall contact into the folded wall bins (signs: coarse_graining.hpp, WallChannel). The
 // wall's inward normal is +x on the left wall (contact point x < 0) and -x on the right one.
-void add_side_wall_contact(CoarseSums& sums, const Particles& p, const WallContactRecord& c) {
+void add_side_wall_contact(CoarseSums& sums, const Particles& p, const WallContactRecord& c,
+                           double wall_friction) {
   const FieldGrid& g = sums.grid;
   const double bin = std::floor((c.py - g.y0) / g.dy);
   if (!(bin >= 0 && bin < static_cast<double>(g.ny))) {
@@ -87,6 +88,17 @@ void add_side_wall_contact(CoarseSums& sums, const Particles& p, const WallConta
   sums.wall_at(kWallNormal, k) += c.fx * nx;
   sums.wall_at(kWallSlip, k) += slip;
   sums.wall_at(kWallContactSlip, k) += slip + nx * p.radius[c.i] * p.omega[c.i];
+  // The contact's mobilised friction m = |F_t| / (mu_w F_n): on a vertical wall F_n = f_x n_x and
+  // F_t = f_y exactly (dem/silo_system.cpp, wall_forces).
+  const double fn = c.fx * nx;
+  if (!(fn > 0) || !(wall_friction > 0)) return;
+  const double m = std::fabs(c.fy) / (wall_friction * fn);
+  const std::size_t slot =
+      m >= 1 - kAtCoulombLimit
+          ? kMobilisationBins
+          : std::min(kMobilisationBins - 1, static_cast<std::size_t>(m * kMobilisationBins));
+  sums.mobilisation(kMobilisationCount, slot) += 1;
+  sums.mobilisation(kMobilisationNormal, slot) += fn;
 }
 
 }  // namespace
@@ -123,7 +135,7 @@ void accumulate_wall_records(const SiloSystem& s, CoarseSums& sums) {
       const double bin = std::floor((c.px - g.x0) / g.dx);
       if (bin >= 0 && bin < static_cast<double>(g.nx)) sums.base_fy[static_cast<std::size_t>(bin)] += c.fy;
     }
-    if (c.kind == WallKind::side) add_side_wall_contact(sums, p, c);
+    if (c.kind == WallKind::side) add_side_wall_contact(sums, p, c, s.wall_law().mu);
   }
   sums.wall_total(kWallLoadsSideFy) += s.wall_loads().side_fy;
   ++sums.snapshots;
@@ -231,6 +243,20 @@ WallTractionProfile wall_traction_profile(const CoarseSums& sums) {
   w.normal_force = normal / snapshots;
   w.side_fy_loads = sums.wall_total(kWallLoadsSideFy) / snapshots;
   w.mobilised_friction_overall = normal > 0 ? shear / normal : nan;
+  double contacts = 0, load = 0;
+  for (std::size_t slot = 0; slot < kMobilisationSlots; ++slot) {
+    contacts += sums.mobilisation(kMobilisationCount, slot);
+    load += sums.mobilisation(kMobilisationNormal, slot);
+  }
+  for (std::size_t slot = 0; slot < kMobilisationSlots; ++slot) {
+    const bool cap = slot == kMobilisationBins;
+    w.mobilisation_lower.push_back(cap ? 1.0 : static_cast<double>(slot) / kMobilisationBins);
+    w.mobilisation_upper.push_back(cap ? 1.0 : static_cast<double>(slot + 1) / kMobilisationBins);
+    w.mobilisation_contacts.push_back(contacts > 0 ? sums.mobilisation(kMobilisationCount, slot) / contacts : nan);
+    w.mobilisation_normal_force.push_back(load > 0 ? sums.mobilisation(kMobilisationNormal, slot) / load : nan);
+  }
+  w.at_limit_contacts = w.mobilisation_contacts.back();
+  w.at_limit_normal_force = w.mobilisation_normal_force.back();
   return w;
 }
 

@@ -53,13 +53,26 @@ enum WallChannel : std::size_t {
 // records, for the balance check) and the shear force of contacts outside the bins (above the
 // grid, e.g. reinserted grains high on a wall).
 enum WallTotal : std::size_t { kWallLoadsSideFy, kWallShearOutside, kWallTotals };
+// After the totals: the distribution of the side-wall contacts' mobilised friction
+// m = |F_t| / (mu_w F_n) inside the bins (physics.md section 6, "wall mobilisation"), which tells
+// sliding (m = 1, the Coulomb cap) from the dashpot's partial grip (m < 1: a slow slip, the grain
+// rolling on the wall). kMobilisationBins bins of width 1 / kMobilisationBins over [0, 1), then one
+// for the contacts at the cap (m >= 1 - kAtCoulombLimit); the slots count contacts, then the same
+// slots sum their normal force. Contacts without normal force, or walls without friction, are left out.
+constexpr std::size_t kMobilisationBins = 20;
+constexpr std::size_t kMobilisationSlots = kMobilisationBins + 1;
+// At the cap the law gives |F_t| = mu_w |F_n| exactly (dem/contact_law.hpp), and on a vertical wall
+// the recorded components are F_n and F_t themselves, so m = 1 to the last bit; the margin only
+// guards against a compiler's contraction of mu_w |F_n|.
+constexpr double kAtCoulombLimit = 1e-12;
+enum MobilisationSum : std::size_t { kMobilisationCount, kMobilisationNormal, kMobilisationSums };
 
 struct CoarseSums {
   FieldGrid grid;
   SumsLayout layout = SumsLayout::heaviside;
   std::vector<double> cells;    // channels(layout) * grid.size()
   std::vector<double> base_fy;  // grid.nx bins of width dx along x: summed vertical base force
-  std::vector<double> wall;     // kWallChannels * grid.ny side-wall bins, then kWallTotals
+  std::vector<double> wall;     // wall_size(grid.ny): side-wall bins, kWallTotals, mobilisation
   std::size_t snapshots = 0;
 
   explicit CoarseSums(const FieldGrid& g = {}, SumsLayout l = SumsLayout::heaviside);
@@ -72,6 +85,15 @@ struct CoarseSums {
   double wall_at(WallChannel ch, std::size_t bin) const { return wall[ch * grid.ny + bin]; }
   double& wall_total(WallTotal t) { return wall[kWallChannels * grid.ny + t]; }
   double wall_total(WallTotal t) const { return wall[kWallChannels * grid.ny + t]; }
+  double& mobilisation(MobilisationSum m, std::size_t slot) {
+    return wall[kWallChannels * grid.ny + kWallTotals + m * kMobilisationSlots + slot];
+  }
+  double mobilisation(MobilisationSum m, std::size_t slot) const {
+    return wall[kWallChannels * grid.ny + kWallTotals + m * kMobilisationSlots + slot];
+  }
+  static std::size_t wall_size(std::size_t ny) {
+    return kWallChannels * ny + kWallTotals + kMobilisationSums * kMobilisationSlots;
+  }
   void add(const CoarseSums& other);       // same grid and layout
   void subtract(const CoarseSums& other);  // same grid and layout (leave-one-out ensembles)
 };
@@ -122,10 +144,16 @@ std::vector<double> base_stress_profile(const CoarseSums& sums);
 //   contact slip; mobilised friction tau_w / sigma_n (NaN where sigma_n = 0).
 // shear_force = 2 sum_k tau_w dy + the force outside the bins = the mean total side-wall vertical
 // force of the records; it equals side_fy_loads (WallLoads::side_fy averaged) to round-off.
+// The mobilisation distribution (NaN without contacts): per slot the fraction of the contacts and
+// the fraction of their normal force; slot kMobilisationBins is the Coulomb cap. at_limit_* are
+// that slot's fractions: the share of the contacts, and of the normal load, that slide.
 struct WallTractionProfile {
   std::vector<double> y, tau_w, sigma_n, slip_velocity, contact_slip_velocity, mobilised_friction;
   double shear_force = 0, normal_force = 0, side_fy_loads = 0;  // per snapshot, both walls
   double mobilised_friction_overall = 0;  // shear_force / normal_force (inside the bins)
+  std::vector<double> mobilisation_lower, mobilisation_upper;           // slot edges of m
+  std::vector<double> mobilisation_contacts, mobilisation_normal_force;  // fractions per slot
+  double at_limit_contacts = 0, at_limit_normal_force = 0;
 };
 WallTractionProfile wall_traction_profile(const CoarseSums& sums);
 

@@ -105,7 +105,13 @@ std::filesystem::path done_file(const std::filesystem::path& out_dir, std::int64
 RunResult load_finished_run(const std::filesystem::path& done) {
   const std::string bytes = read_bytes(done);
   ArchiveReader rd(bytes, done.string());
-  return load_run(rd);
+  try {
+    return load_run(rd);
+  } catch (const CaseError&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    throw CaseError(done.string(), "(finished run)", e.what());
+  }
 }
 
 RunResult one_run(const Case& c, std::int64_t r, Progress* progress, const EnsembleControl& ctl) {
@@ -327,11 +333,14 @@ WallTractionProfile wall_profile_errors(const WallTractionProfile& total,
   using Column = std::vector<double> WallTractionProfile::*;
   WallTractionProfile e;
   e.y = total.y;
+  e.mobilisation_lower = total.mobilisation_lower;
+  e.mobilisation_upper = total.mobilisation_upper;
   for (Column col : {&WallTractionProfile::tau_w, &WallTractionProfile::sigma_n,
                      &WallTractionProfile::slip_velocity, &WallTractionProfile::contact_slip_velocity,
-                     &WallTractionProfile::mobilised_friction}) {
+                     &WallTractionProfile::mobilised_friction, &WallTractionProfile::mobilisation_contacts,
+                     &WallTractionProfile::mobilisation_normal_force}) {
     auto& out = e.*col;
-    out.assign(total.y.size(), std::numeric_limits<double>::quiet_NaN());
+    out.assign((total.*col).size(), std::numeric_limits<double>::quiet_NaN());
     std::vector<double> v;
     for (std::size_t k = 0; k < out.size(); ++k) {
       v.clear();
@@ -376,7 +385,7 @@ EnsembleFields ensemble_fields(const Case& c, const std::vector<RunResult>& runs
   std::vector<double> y_t, sigma_base, sigma_t, phi;
   std::vector<std::vector<double>> base_profiles;
   std::vector<WallTractionProfile> wall_profiles;
-  std::vector<double> wall_mu;
+  std::vector<double> wall_mu, wall_at_limit, wall_at_limit_load;
   std::vector<OutletProfile> replica_outlets;
   std::vector<double> q_flux, q_vel, q_phi, q_vmean;
   for (const CoarseSums& r : replicas) {
@@ -386,7 +395,10 @@ EnsembleFields ensemble_fields(const Case& c, const std::vector<RunResult>& runs
     wall_profiles.push_back(wall_traction_profile(r));
     CoarseSums rest = total;
     rest.subtract(r);
-    wall_mu.push_back(wall_traction_profile(rest).mobilised_friction_overall);
+    const WallTractionProfile rest_wall = wall_traction_profile(rest);
+    wall_mu.push_back(rest_wall.mobilised_friction_overall);
+    wall_at_limit.push_back(rest_wall.at_limit_contacts);
+    wall_at_limit_load.push_back(rest_wall.at_limit_normal_force);
     const FieldSet rest_fields = fields_from_sums(rest);
     const SiloAnalysis a = analyse_silo(rest_fields, base_stress_profile(rest), shape, critical);
     y_t.push_back(a.y_t_axis);
@@ -424,6 +436,8 @@ EnsembleFields ensemble_fields(const Case& c, const std::vector<RunResult>& runs
   }
   out.wall_stderr = wall_profile_errors(out.wall, wall_profiles);
   out.wall_mobilised_friction = estimate(out.wall.mobilised_friction_overall, wall_mu);
+  out.wall_at_limit_contacts = estimate(out.wall.at_limit_contacts, wall_at_limit);
+  out.wall_at_limit_normal_force = estimate(out.wall.at_limit_normal_force, wall_at_limit_load);
   out.y_t_axis = estimate(out.analysis.y_t_axis, y_t);
   out.sigma_yy_base_mean = estimate(out.analysis.sigma_yy_base_mean, sigma_base);
   out.sigma_yy_at_y_t_axis = estimate(out.analysis.sigma_yy_at_y_t_axis, sigma_t);
@@ -455,6 +469,20 @@ std::vector<NullReason> null_reasons(const Case& c, const EnsembleFields& f) {
                      : name + " is null"});
   }
   for (NullReason& n : outlet_null_reasons(f.outlet, f.outlet_integrals)) r.push_back(std::move(n));
+  const std::string no_contacts =
+      c.contact.wall_friction > 0
+          ? "no side-wall contact with a normal force was recorded inside the coarse-graining bins"
+          : "contact.wall_friction = 0: the walls have no friction to mobilise";
+  for (const auto& [key, est] :
+       {std::pair<const char*, const ScalarEstimate*>{"side_walls.at_coulomb_limit_contacts", &f.wall_at_limit_contacts},
+        {"side_walls.at_coulomb_limit_normal_force", &f.wall_at_limit_normal_force}}) {
+    const std::string name = key;
+    if (!std::isfinite(est->value)) r.push_back({name, no_contacts});
+    r.push_back({name + "_stderr", std::isfinite(est->value)
+                                       ? "the jackknife needs at least 2 leave-one-out replicas (" + f.replicas +
+                                             ") with a value, has " + std::to_string(est->replicas)
+                                       : name + " is null"});
+  }
   return r;
 }
 
@@ -491,14 +519,22 @@ nlohmann::json summary_json(const Case& c, const EnsembleResult& e) {
       {"shear_force", wall.shear_force},
       {"normal_force", wall.normal_force},
       {"side_fy_recorded", wall.side_fy_loads},
+      {"at_coulomb_limit_contacts", e.fields.wall_at_limit_contacts.value},
+      {"at_coulomb_limit_contacts_stderr", e.fields.wall_at_limit_contacts.stderr_value},
+      {"at_coulomb_limit_normal_force", e.fields.wall_at_limit_normal_force.value},
+      {"at_coulomb_limit_normal_force_stderr", e.fields.wall_at_limit_normal_force.stderr_value},
       {"profile", "/profiles/wall_traction of fields.h5"},
+      {"mobilisation_distribution", "/profiles/wall_mobilisation of fields.h5"},
       {"definition",
        "both side walls folded; per unit wall height: tau_w = the walls' upward force on the grains, "
        "sigma_n = their normal force, slip_velocity = -v_y of the grains touching the wall (downward "
        "positive), contact_slip_velocity = the same at the contact point (with rotation); "
        "mobilised_friction = shear_force / normal_force over the wall's bins; shear_force = the "
        "integrated tau_w of both walls (+ contacts above the grid) per snapshot, side_fy_recorded = "
-       "the walls' vertical force summed by the contact law (WallLoads::side_fy): the two are equal"}};
+       "the walls' vertical force summed by the contact law (WallLoads::side_fy): the two are equal; "
+       "at_coulomb_limit_* = the fraction of the side-wall contacts (and of their normal force) whose "
+       "|F_t| = mu_w F_n, i.e. that slide at the Coulomb cap; the rest grip by the tangential dashpot "
+       "below it (the distribution of |F_t| / (mu_w F_n) in /profiles/wall_mobilisation)"}};
   j["field_errors_from"] = e.fields.replicas;
   j["scalar_errors"] = "jackknife over the " + e.fields.replicas +
                        " (y_t_axis, sigma_yy_at_y_t_axis, sigma_yy_base_mean, phi_bulk, the outlet integrals)";
@@ -554,9 +590,16 @@ void write_outputs(const std::filesystem::path& out_dir, const Case& c, const En
                         {w.y, w.tau_w, we.tau_w, w.sigma_n, we.sigma_n, w.slip_velocity,
                          we.slip_velocity, w.contact_slip_velocity, we.contact_slip_velocity,
                          w.mobilised_friction, we.mobilised_friction}};
+  const NamedTable mobilisation{"wall_mobilisation",
+                                {"m_lower", "m_upper", "contacts", "contacts_stderr", "normal_force",
+                                 "normal_force_stderr"},
+                                {"1", "1", "1", "1", "1", "1"},
+                                {w.mobilisation_lower, w.mobilisation_upper, w.mobilisation_contacts,
+                                 we.mobilisation_contacts, w.mobilisation_normal_force,
+                                 we.mobilisation_normal_force}};
   nlohmann::json attributes{{"case", case_to_json(c)}, {"summary", summary}};
   attributes["summary"].erase("per_run");
-  write_fields_h5(out_dir / "dem" / "fields.h5", f.fields, attributes, {base, transition, wall, outlet_table(f.outlet, true)});
+  write_fields_h5(out_dir / "dem" / "fields.h5", f.fields, attributes, {base, transition, wall, mobilisation, outlet_table(f.outlet, true)});
   write_file_atomically(out_dir / "dem" / "summary.json", summary.dump(2) + "\n");
 }
 

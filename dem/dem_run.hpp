@@ -39,6 +39,7 @@ struct EnsembleFields {
   WallTractionProfile wall;
   WallTractionProfile wall_stderr;  // the per-bin vectors only
   ScalarEstimate wall_mobilised_friction;  // shear / normal force over the wall, jackknife
+  ScalarEstimate wall_at_limit_contacts, wall_at_limit_normal_force;  // sliding share, jackknife
   SiloAnalysis analysis;                    // from the averaged fields
   ScalarEstimate y_t_axis, sigma_yy_base_mean, sigma_yy_at_y_t_axis, phi_bulk;
   // phi, v_y and phi v_y across the orifice in the outlet row (compare/fields/outlet_profile.hpp):

@@ -99,7 +99,7 @@ struct RunState {
   RunResult res;
 };
 
-constexpr char kCheckpointMagic[] = "SILOFLOW-DEM-CHECKPOINT-2";  // 2: side-wall sums in CoarseSums
+constexpr char kCheckpointMagic[] = "SILOFLOW-DEM-CHECKPOINT-3";  // 2: side-wall sums; 3: wall mobilisation
 
 void save_checkpoint(const std::filesystem::path& file, const Case& c, const RunState& st,
                      const SiloSystem& s, double wall, double discharge_wall) {
@@ -126,7 +126,15 @@ SiloSystem load_checkpoint(const std::filesystem::path& file, const Case& c, Run
   ArchiveReader r(data, file.string());
   std::string magic, case_text;
   r.get(magic);
-  if (magic != kCheckpointMagic) throw CaseError(file.string(), "(checkpoint)", "not a siloflow DEM checkpoint");
+  if (magic != kCheckpointMagic) {
+    const std::string family = "SILOFLOW-DEM-CHECKPOINT-";
+    if (magic.rfind(family, 0) == 0)
+      throw CaseError(file.string(), "(checkpoint)",
+                      "written by another siloflow version (format " + magic.substr(family.size()) +
+                          ", this build reads " + std::string(kCheckpointMagic).substr(family.size()) +
+                          "); remove it to start the run afresh");
+    throw CaseError(file.string(), "(checkpoint)", "not a siloflow DEM checkpoint");
+  }
   r.get(case_text);
   if (!same_case_text(case_text, c))
     throw CaseError(file.string(), "(checkpoint)",
@@ -357,7 +365,7 @@ RunResult load_run(ArchiveReader& rd) {
       throw std::runtime_error("a DEM run record's cell sums do not match its grid (a damaged file)");
     rd.get(b.base_fy);
     rd.get(b.wall);
-    if (b.wall.size() != kWallChannels * b.grid.ny + kWallTotals)
+    if (b.wall.size() != CoarseSums::wall_size(b.grid.ny))
       throw std::runtime_error("a DEM run record's side-wall sums do not match its grid (a damaged "
                                "file, or one written by an older siloflow)");
     b.snapshots = static_cast<std::size_t>(rd.get<std::uint64_t>());

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
 
 #include "compare/case/case_file.hpp"
 #include "dem/discharge_run.hpp"
@@ -59,6 +62,53 @@ TEST(Checkpoint, ACheckpointOfAnotherCaseIsRefused) {
   c.silo.orifice = 9;
   control.resume = true;
   EXPECT_THROW(run_discharge(c, 0, nullptr, control), CaseError);
+  std::filesystem::remove_all(dir);
+}
+
+// Reads a whole file, and writes one, as bytes.
+std::string file_bytes(const std::filesystem::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  return bytes.str();
+}
+void write_bytes(const std::filesystem::path& f, const std::string& bytes) {
+  std::ofstream(f, std::ios::binary | std::ios::trunc) << bytes;
+}
+
+TEST(Checkpoint, AnotherVersionsOrADamagedCheckpointIsRefusedNamingTheFile) {
+  // A checkpoint written by another format version (the run records changed size: format 3 added
+  // the wall mobilisation sums) is named as such; a truncated one is named as damaged. Neither
+  // is read into a run.
+  const Case c = small_discharge_case();
+  const auto dir = std::filesystem::temp_directory_path() / "siloflow_checkpoint_version";
+  std::filesystem::remove_all(dir);
+  const auto file = dir / "run.ckpt";
+  RunControl control{file, false, 0, nullptr, 1.0};
+  EXPECT_THROW(run_discharge(c, 0, nullptr, control), Interrupted);
+  const std::string good = file_bytes(file);
+  const std::string magic = "SILOFLOW-DEM-CHECKPOINT-3";
+  const auto at = good.find(magic);
+  ASSERT_NE(at, std::string::npos);
+  std::string older = good;
+  older[at + magic.size() - 1] = '2';
+  write_bytes(file, older);
+  control.resume = true;
+  try {
+    run_discharge(c, 0, nullptr, control);
+    ADD_FAILURE() << "a checkpoint of format 2 was read";
+  } catch (const CaseError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(file.string()), std::string::npos) << what;
+    EXPECT_NE(what.find("another siloflow version (format 2, this build reads 3)"), std::string::npos) << what;
+  }
+  write_bytes(file, good.substr(0, good.size() / 2));
+  try {
+    run_discharge(c, 0, nullptr, control);
+    ADD_FAILURE() << "a truncated checkpoint was read";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
+  }
   std::filesystem::remove_all(dir);
 }
 

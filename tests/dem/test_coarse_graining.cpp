@@ -248,6 +248,44 @@ TEST(SideWallTraction, OneSlidingGrainPerWallGivesTheContactLawFolded) {
     }
   }
   EXPECT_NEAR(w.shear_force, s.wall_loads().side_fy, 1e-12 * w.shear_force);
+  // Both contacts slide at the cap: the whole distribution sits in the Coulomb slot.
+  ASSERT_EQ(w.mobilisation_contacts.size(), kMobilisationSlots);
+  EXPECT_EQ(w.at_limit_contacts, 1.0);
+  EXPECT_EQ(w.at_limit_normal_force, 1.0);
+  for (std::size_t slot = 0; slot < kMobilisationBins; ++slot) EXPECT_EQ(w.mobilisation_contacts[slot], 0.0) << slot;
+}
+
+TEST(SideWallMobilisation, ASlowSlipBelowTheCapFallsInTheBinOfTheDashpotLaw) {
+  // One grain per wall sliding slowly, so that the tangential dashpot stays below the cap: with
+  // v_n = 0 the law gives F_n = k_n delta and |F_t| = eta_t |v_t| (dem/contact_law.hpp), so
+  // m = eta_t |v_t| / (mu_w k_n delta). The speed is chosen for m = 0.525, the middle of bin 10 of
+  // width 0.05. One step changes v (by mu_w F_n dt / m ~ 1e-4 relative) and delta (by ~4e-3
+  // relative) far less than the half bin (5 %), so both contacts must land in bin 10.
+  Case c = lattice_case(1.0, 10);
+  c.silo.width = 10;
+  const double r = 0.5, delta = 1e-5;
+  const ContactLaw law = wall_contact_law(c);
+  const double mass = disk_mass(2 * r);
+  const double eta_t = law.tangential_ratio * law.eta_n(mass);
+  const double m_target = 0.525;
+  const double v = m_target * law.mu * law.kn * delta / eta_t;
+  SiloSystem s(c, make_grains({{-5 + r - delta, 3.5, 1.0, 0, -v, 0}, {5 - r + delta, 3.5, 1.0, 0, -v, 0}}), 1);
+  s.set_gravity(0, 0);
+  s.advance_and_record(c.dem.dt);
+  ASSERT_EQ(s.wall_contacts().size(), 2u);
+  for (const WallContactRecord& rec : s.wall_contacts())
+    EXPECT_NEAR(std::fabs(rec.fy) / (law.mu * std::fabs(rec.fx)), m_target, 0.01 * m_target);
+  CoarseSums sums(coarse_graining_grid(c));
+  accumulate_snapshot(s, sums);
+  const WallTractionProfile w = wall_traction_profile(sums);
+  ASSERT_EQ(w.mobilisation_contacts.size(), kMobilisationSlots);
+  for (std::size_t slot = 0; slot < kMobilisationSlots; ++slot) {
+    EXPECT_EQ(w.mobilisation_contacts[slot], slot == 10 ? 1.0 : 0.0) << slot;
+    EXPECT_EQ(w.mobilisation_normal_force[slot], slot == 10 ? 1.0 : 0.0) << slot;
+  }
+  EXPECT_DOUBLE_EQ(w.mobilisation_lower[10], 0.5);
+  EXPECT_DOUBLE_EQ(w.mobilisation_upper[10], 0.55);
+  EXPECT_EQ(w.at_limit_contacts, 0.0);
 }
 
 TEST(SideWallTraction, IntegratesToTheSideWallForceInADischargingSilo) {
@@ -279,6 +317,20 @@ TEST(SideWallTraction, IntegratesToTheSideWallForceInADischargingSilo) {
   }
   EXPECT_GT(w.mobilised_friction_overall, 0);
   EXPECT_LE(w.mobilised_friction_overall, c.contact.wall_friction);
+  // The mobilisation distribution: fractions summing to 1 (round-off of ~1e3 terms), and the
+  // normal-force-weighted mean of m bounding the overall mobilised friction from above:
+  // sum F_t / sum F_n <= sum |F_t| / sum F_n = mu_w sum m F_n / sum F_n <= mu_w sum upper F_n / sum F_n.
+  double contacts = 0, load = 0, upper_mean = 0;
+  for (std::size_t slot = 0; slot < kMobilisationSlots; ++slot) {
+    contacts += w.mobilisation_contacts[slot];
+    load += w.mobilisation_normal_force[slot];
+    upper_mean += w.mobilisation_normal_force[slot] * w.mobilisation_upper[slot];
+  }
+  EXPECT_NEAR(contacts, 1.0, 1e-12);
+  EXPECT_NEAR(load, 1.0, 1e-12);
+  EXPECT_LE(w.mobilised_friction_overall, c.contact.wall_friction * upper_mean * (1 + 1e-12));
+  EXPECT_GE(w.at_limit_contacts, 0.0);
+  EXPECT_LE(w.at_limit_contacts, 1.0);
 }
 
 }  // namespace
