@@ -772,14 +772,14 @@ SolverOutput solve_steady(const SolverConfig& cfg, std::ostream& progress) {
   // pivoting of the coupled saddle-point matrix (the zero pressure block rules out PETSc's own LU;
   // UMFPACK in serial, 1.4x faster than SuperLU on the demo at h = 0.5 (docs/performance.md), MUMPS
   // on several ranks), reused as the preconditioner of GMRES over -steady_refactor_every
-  // iterations; GMRES to 1e-2 (an inexact Picard step: 1e-9 cost twice what 1e-4 did, and 1e-4
-  // 1.4-1.9x what 1e-2 does on the demo, for the same solution to the Picard tolerance;
-  // docs/continuum-numerics.md section 12). MUMPS (and SuperLU_dist) fail on this matrix with a zero
+  // iterations; GMRES to 1e-4 (an inexact Picard step: 1e-9 cost twice as much for the same
+  // iterates to the Picard tolerance; 1e-2 is faster at H = 250 but stops the dilatancy model
+  // converging on the demo at h = 0.25, docs/continuum-numerics.md section 12). MUMPS (and SuperLU_dist) fail on this matrix with a zero
   // pivot (KSP reason -11, the smoke silo): continuum::run therefore solves on PETSC_COMM_SELF.
   int nranks = 1;
   MPI_Comm_size(cfg.self_comm ? PETSC_COMM_SELF : PETSC_COMM_WORLD, &nranks);
   const auto defaults = insert_petsc_options({{"steady_ksp_type", "gmres"},
-                                              {"steady_ksp_rtol", "1e-2"},
+                                              {"steady_ksp_rtol", "1e-4"},
                                               {"steady_ksp_max_it", "200"},
                                               {"steady_pc_type", "lu"},
                                               {"steady_pc_factor_mat_solver_type", nranks > 1 ? "mumps" : "umfpack"}});
