@@ -191,9 +191,14 @@ double point_viscosity(const MacGrid& c, double gd, double p, double g) {
   return c.cfg.model ? c.cfg.model->viscosity(gd, p, g) : eta_eff(c.cfg.rheology, gd, p);
 }
 
+namespace {
+// The pressure a compressible model's I is taken at: max(p, p_min) with phi_floor.
+double packing_pressure(const MacGrid& c, double p) { return c.phi_floor ? std::max(p, c.cfg.rheology.p_min) : p; }
+}  // namespace
+
 double critical_packing(const MacGrid& c, double gd, double p) {
   const RheologyModel& m = *c.cfg.model;
-  return m.packing_fraction(m.inertial_number(gd, c.phi_floor ? std::max(p, c.cfg.rheology.p_min) : p));
+  return m.packing_fraction(m.inertial_number(gd, packing_pressure(c, p)));
 }
 
 PetscErrorCode compute_coefficients(MacGrid& c) {
@@ -213,7 +218,7 @@ PetscErrorCode compute_coefficients(MacGrid& c) {
       const double pc = p[j][i][c.sP];
       e[j][i][c.sEc] = point_viscosity(c, gd, pc, gl[j][i][c.sP]);
       if (compressible) {
-        const double pf = c.phi_floor ? std::max(pc, c.cfg.rheology.p_min) : pc;
+        const double pf = packing_pressure(c, pc);
         // A transported phi (mu_of_I_dilatancy) is the steady solver's field, relaxed towards this
         // Phi(I) there (dilatancy_transport.hpp); every other compressible model's phi is Phi(I).
         if (!(model->dilatancy_rate() > 0)) phi[j][i][c.sP] = critical_packing(c, gd, pc);

@@ -83,14 +83,13 @@ void add_side_wall_contact(CoarseSums& sums, const Particles& p, const WallConta
   const auto k = static_cast<std::size_t>(bin);
   const double nx = c.px < 0 ? 1.0 : -1.0;
   const double slip = -p.vy[c.i];
+  const double fn = c.fx * nx;  // on a vertical wall F_n = f_x n_x and F_t = f_y exactly (wall_forces)
   sums.wall_at(kWallContacts, k) += 1;
   sums.wall_at(kWallShear, k) += c.fy;
-  sums.wall_at(kWallNormal, k) += c.fx * nx;
+  sums.wall_at(kWallNormal, k) += fn;
   sums.wall_at(kWallSlip, k) += slip;
   sums.wall_at(kWallContactSlip, k) += slip + nx * p.radius[c.i] * p.omega[c.i];
-  // The contact's mobilised friction m = |F_t| / (mu_w F_n): on a vertical wall F_n = f_x n_x and
-  // F_t = f_y exactly (dem/silo_system.cpp, wall_forces).
-  const double fn = c.fx * nx;
+  // The contact's mobilised friction m = |F_t| / (mu_w F_n).
   if (!(fn > 0) || !(wall_friction > 0)) return;
   const double m = std::fabs(c.fy) / (wall_friction * fn);
   const std::size_t slot =
@@ -255,8 +254,6 @@ WallTractionProfile wall_traction_profile(const CoarseSums& sums) {
     w.mobilisation_contacts.push_back(contacts > 0 ? sums.mobilisation(kMobilisationCount, slot) / contacts : nan);
     w.mobilisation_normal_force.push_back(load > 0 ? sums.mobilisation(kMobilisationNormal, slot) / load : nan);
   }
-  w.at_limit_contacts = w.mobilisation_contacts.back();
-  w.at_limit_normal_force = w.mobilisation_normal_force.back();
   return w;
 }
 

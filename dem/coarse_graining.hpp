@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstddef>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -153,7 +154,11 @@ struct WallTractionProfile {
   double mobilised_friction_overall = 0;  // shear_force / normal_force (inside the bins)
   std::vector<double> mobilisation_lower, mobilisation_upper;           // slot edges of m
   std::vector<double> mobilisation_contacts, mobilisation_normal_force;  // fractions per slot
-  double at_limit_contacts = 0, at_limit_normal_force = 0;
+  double at_limit_contacts() const { return cap_slot(mobilisation_contacts); }
+  double at_limit_normal_force() const { return cap_slot(mobilisation_normal_force); }
+  static double cap_slot(const std::vector<double>& v) {
+    return v.size() == kMobilisationSlots ? v.back() : std::numeric_limits<double>::quiet_NaN();
+  }
 };
 WallTractionProfile wall_traction_profile(const CoarseSums& sums);
 

@@ -397,8 +397,8 @@ EnsembleFields ensemble_fields(const Case& c, const std::vector<RunResult>& runs
     rest.subtract(r);
     const WallTractionProfile rest_wall = wall_traction_profile(rest);
     wall_mu.push_back(rest_wall.mobilised_friction_overall);
-    wall_at_limit.push_back(rest_wall.at_limit_contacts);
-    wall_at_limit_load.push_back(rest_wall.at_limit_normal_force);
+    wall_at_limit.push_back(rest_wall.at_limit_contacts());
+    wall_at_limit_load.push_back(rest_wall.at_limit_normal_force());
     const FieldSet rest_fields = fields_from_sums(rest);
     const SiloAnalysis a = analyse_silo(rest_fields, base_stress_profile(rest), shape, critical);
     y_t.push_back(a.y_t_axis);
@@ -436,8 +436,8 @@ EnsembleFields ensemble_fields(const Case& c, const std::vector<RunResult>& runs
   }
   out.wall_stderr = wall_profile_errors(out.wall, wall_profiles);
   out.wall_mobilised_friction = estimate(out.wall.mobilised_friction_overall, wall_mu);
-  out.wall_at_limit_contacts = estimate(out.wall.at_limit_contacts, wall_at_limit);
-  out.wall_at_limit_normal_force = estimate(out.wall.at_limit_normal_force, wall_at_limit_load);
+  out.wall_at_limit_contacts = estimate(out.wall.at_limit_contacts(), wall_at_limit);
+  out.wall_at_limit_normal_force = estimate(out.wall.at_limit_normal_force(), wall_at_limit_load);
   out.y_t_axis = estimate(out.analysis.y_t_axis, y_t);
   out.sigma_yy_base_mean = estimate(out.analysis.sigma_yy_base_mean, sigma_base);
   out.sigma_yy_at_y_t_axis = estimate(out.analysis.sigma_yy_at_y_t_axis, sigma_t);
@@ -460,7 +460,9 @@ std::vector<NullReason> null_reasons(const Case& c, const EnsembleFields& f) {
                                  {"outlet.flux", &f.outlet_flux},
                                  {"outlet.velocity_integral", &f.outlet_velocity_integral},
                                  {"outlet.phi_flux_weighted", &f.outlet_phi_flux_weighted},
-                                 {"outlet.v_y_mean", &f.outlet_v_y_mean}}) {
+                                 {"outlet.v_y_mean", &f.outlet_v_y_mean},
+                                 {"side_walls.at_coulomb_limit_contacts", &f.wall_at_limit_contacts},
+                                 {"side_walls.at_coulomb_limit_normal_force", &f.wall_at_limit_normal_force}}) {
     const std::string name = key;
     r.push_back({name + "_stderr",
                  std::isfinite(est->value)
@@ -473,16 +475,7 @@ std::vector<NullReason> null_reasons(const Case& c, const EnsembleFields& f) {
       c.contact.wall_friction > 0
           ? "no side-wall contact with a normal force was recorded inside the coarse-graining bins"
           : "contact.wall_friction = 0: the walls have no friction to mobilise";
-  for (const auto& [key, est] :
-       {std::pair<const char*, const ScalarEstimate*>{"side_walls.at_coulomb_limit_contacts", &f.wall_at_limit_contacts},
-        {"side_walls.at_coulomb_limit_normal_force", &f.wall_at_limit_normal_force}}) {
-    const std::string name = key;
-    if (!std::isfinite(est->value)) r.push_back({name, no_contacts});
-    r.push_back({name + "_stderr", std::isfinite(est->value)
-                                       ? "the jackknife needs at least 2 leave-one-out replicas (" + f.replicas +
-                                             ") with a value, has " + std::to_string(est->replicas)
-                                       : name + " is null"});
-  }
+  r.push_back({"side_walls.at_coulomb_limit_*", no_contacts});
   return r;
 }
 

@@ -250,8 +250,8 @@ TEST(SideWallTraction, OneSlidingGrainPerWallGivesTheContactLawFolded) {
   EXPECT_NEAR(w.shear_force, s.wall_loads().side_fy, 1e-12 * w.shear_force);
   // Both contacts slide at the cap: the whole distribution sits in the Coulomb slot.
   ASSERT_EQ(w.mobilisation_contacts.size(), kMobilisationSlots);
-  EXPECT_EQ(w.at_limit_contacts, 1.0);
-  EXPECT_EQ(w.at_limit_normal_force, 1.0);
+  EXPECT_EQ(w.at_limit_contacts(), 1.0);
+  EXPECT_EQ(w.at_limit_normal_force(), 1.0);
   for (std::size_t slot = 0; slot < kMobilisationBins; ++slot) EXPECT_EQ(w.mobilisation_contacts[slot], 0.0) << slot;
 }
 
@@ -285,7 +285,7 @@ TEST(SideWallMobilisation, ASlowSlipBelowTheCapFallsInTheBinOfTheDashpotLaw) {
   }
   EXPECT_DOUBLE_EQ(w.mobilisation_lower[10], 0.5);
   EXPECT_DOUBLE_EQ(w.mobilisation_upper[10], 0.55);
-  EXPECT_EQ(w.at_limit_contacts, 0.0);
+  EXPECT_EQ(w.at_limit_contacts(), 0.0);
 }
 
 TEST(SideWallTraction, IntegratesToTheSideWallForceInADischargingSilo) {
@@ -329,8 +329,8 @@ TEST(SideWallTraction, IntegratesToTheSideWallForceInADischargingSilo) {
   EXPECT_NEAR(contacts, 1.0, 1e-12);
   EXPECT_NEAR(load, 1.0, 1e-12);
   EXPECT_LE(w.mobilised_friction_overall, c.contact.wall_friction * upper_mean * (1 + 1e-12));
-  EXPECT_GE(w.at_limit_contacts, 0.0);
-  EXPECT_LE(w.at_limit_contacts, 1.0);
+  EXPECT_GE(w.at_limit_contacts(), 0.0);
+  EXPECT_LE(w.at_limit_contacts(), 1.0);
 }
 
 }  // namespace
