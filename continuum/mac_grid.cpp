@@ -85,6 +85,8 @@ PetscErrorCode create_grid(MacGrid& c) {
   PetscCall(DMCreateLocalVector(c.dmC, &c.Cl));
   PetscCall(DMCreateLocalVector(c.dmP, &c.Phil));
   PetscCall(VecSet(c.Phil, c.cfg.rho_b));
+  PetscCall(DMCreateLocalVector(c.dmP, &c.PhiEql));
+  PetscCall(VecSet(c.PhiEql, c.cfg.rho_b));
   PetscCall(DMCreateLocalVector(c.dmP, &c.Gl));
   PetscCall(DMCreateLocalVector(c.dmP, &c.Zl));
   PetscCall(VecSet(c.Zl, 0.0));
@@ -205,12 +207,13 @@ PetscErrorCode compute_coefficients(MacGrid& c) {
   PetscFunctionBeginUser;
   const RheologyModel* model = c.cfg.model.get();
   const bool compressible = model && model->compressible();
-  Arr a, p, e, gl, phi, z;
+  Arr a, p, e, gl, phi, phi_eq, z;
   PetscCall(DMStagVecGetArrayRead(c.dmV, c.Ul, &a));
   PetscCall(DMStagVecGetArrayRead(c.dmP, c.Pl, &p));
   PetscCall(DMStagVecGetArrayRead(c.dmP, c.Gl, &gl));
   PetscCall(DMStagVecGetArray(c.dmC, c.Cl, &e));
   PetscCall(DMStagVecGetArray(c.dmP, c.Phil, &phi));
+  PetscCall(DMStagVecGetArray(c.dmP, c.PhiEql, &phi_eq));
   PetscCall(DMStagVecGetArray(c.dmP, c.Zl, &z));
   for (PetscInt j = c.ys; j < c.ys + c.ym; ++j)
     for (PetscInt i = c.xs; i < c.xs + c.xm; ++i) {
@@ -219,9 +222,11 @@ PetscErrorCode compute_coefficients(MacGrid& c) {
       e[j][i][c.sEc] = point_viscosity(c, gd, pc, gl[j][i][c.sP]);
       if (compressible) {
         const double pf = packing_pressure(c, pc);
-        // A transported phi (mu_of_I_dilatancy) is the steady solver's field, relaxed towards this
-        // Phi(I) there (dilatancy_transport.hpp); every other compressible model's phi is Phi(I).
-        if (!(model->dilatancy_rate() > 0)) phi[j][i][c.sP] = critical_packing(c, gd, pc);
+        // Phi(I) at the shear rate the viscosity sees (the previous iterate's eta at friction
+        // walls). A transported phi (mu_of_I_dilatancy) is the steady solver's field, relaxed
+        // towards it there (dilatancy_transport.hpp); every other compressible model's phi is it.
+        phi_eq[j][i][c.sP] = critical_packing(c, gd, pc);
+        if (!(model->dilatancy_rate() > 0)) phi[j][i][c.sP] = phi_eq[j][i][c.sP];
         // The viscous operator carries 2 eta D = 2 eta D' + eta (div u) 1: the bulk term adds the
         // rest of zeta (div u) 1.
         z[j][i][c.sP] = model->bulk_viscosity(gd, pf) - e[j][i][c.sEc];
@@ -234,6 +239,7 @@ PetscErrorCode compute_coefficients(MacGrid& c) {
       e[j][i][c.sEv] = point_viscosity(c, std::sqrt(std::max(0.0, m.normal2) + s * s), m.p, m.g);
     }
   PetscCall(DMStagVecRestoreArray(c.dmP, c.Zl, &z));
+  PetscCall(DMStagVecRestoreArray(c.dmP, c.PhiEql, &phi_eq));
   PetscCall(DMStagVecRestoreArray(c.dmP, c.Phil, &phi));
   PetscCall(DMStagVecRestoreArray(c.dmC, c.Cl, &e));
   PetscCall(DMStagVecRestoreArrayRead(c.dmP, c.Gl, &gl));
@@ -405,7 +411,7 @@ PetscErrorCode assemble_viscous(MacGrid& c) {
 PetscErrorCode destroy_grid(MacGrid& c) {
   PetscFunctionBeginUser;
   PetscCall(MatDestroy(&c.L));
-  Vec* vecs[] = {&c.U, &c.Ul, &c.Yl, &c.Fl, &c.P, &c.Pl, &c.C, &c.Cl, &c.Phil, &c.Gl, &c.Zl};
+  Vec* vecs[] = {&c.U, &c.Ul, &c.Yl, &c.Fl, &c.P, &c.Pl, &c.C, &c.Cl, &c.Phil, &c.PhiEql, &c.Gl, &c.Zl};
   for (Vec* v : vecs) PetscCall(VecDestroy(v));
   PetscCall(DMDestroy(&c.dmC));
   PetscCall(DMDestroy(&c.dmP));

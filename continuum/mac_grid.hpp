@@ -32,6 +32,10 @@ struct MacGrid {
   // Packing fraction on cells (local vector of dmP): the bulk density is rho phi. Constant rho_b
   // for incompressible models; Phi(I) for the compressible one (set by the steady solver).
   Vec Phil = nullptr;
+  // Phi(I) of a compressible model on cells (local vector of dmP), from the same shear rate and
+  // pressure as the viscosity (compute_coefficients): phi itself for every compressible model but
+  // mu_of_I_dilatancy, whose transported phi relaxes towards it (dilatancy_transport.hpp).
+  Vec PhiEql = nullptr;
   // Fluidity on cells (local vector of dmP, NaN for local models): the nonlocal model's g.
   Vec Gl = nullptr;
   // zeta - eta_c on cells (local vector of dmP): the bulk stress beyond the viscous operator's
@@ -147,7 +151,8 @@ PetscErrorCode init_state(MacGrid& c);
 // phi_floor, continuous across p = 0).
 double critical_packing(const MacGrid& c, double gd, double p);
 // eta_c on cells and eta_v on vertices from the lagged Ul, Pl (and Gl for the nonlocal model);
-// a compressible model's phi = Phi(I) and bulk term, except a transported phi (left as it is).
+// a compressible model's Phi(I) (PhiEql) and bulk term, and phi = Phi(I) except a transported phi
+// (left as it is).
 PetscErrorCode compute_coefficients(MacGrid& c);
 // Adds scale * div(2 eta D(u)) rows (boundary-condition rows: 0) of the velocity unknowns into M,
 // a matrix of `dm` (dmV, or a DM with the same face layout plus more dofs). No assembly.

@@ -144,7 +144,9 @@ double bilinear(const std::vector<double>& v, int mx, int my, double ox, double 
 }
 
 // U, P (and the nonlocal model's fluidity) interpolated from a steady state on another grid of the
-// same silo (SolverConfig::initial); wall faces and closed base faces stay 0.
+// same silo (SolverConfig::initial); wall faces and closed base faces stay 0. A transported phi
+// (mu_of_I_dilatancy) starts afresh: interpolated too, it cost the demo at h = 0.25 280
+// iterations against 243 (docs/performance.md).
 PetscErrorCode start_from(SteadyCtx& c, const SolverOutput& s) {
   PetscFunctionBeginUser;
   const double h = c.cfg.h, H = s.h;
@@ -381,10 +383,10 @@ PetscErrorCode update_fluidity(SteadyCtx& c, FluiditySolver& solver, FluidityUpd
   PetscFunctionReturn(0);
 }
 
-// mu_of_I_dilatancy: the packing fraction transported and relaxed towards Phi(I) of the current
-// state (dilatancy_transport.hpp), on every rank from the gathered state. Phil holds the previous
-// iterate's phi on entry (the relaxation term's lagged factor; compute_coefficients leaves a
-// transported phi alone) and the transported phi on return.
+// mu_of_I_dilatancy: the packing fraction transported and relaxed towards Phi(I) (PhiEql, from
+// compute_coefficients: the shear rate the viscosity was computed from), on every rank from the
+// gathered state. Phil holds the previous iterate's phi on entry (the relaxation term's lagged
+// factor; compute_coefficients leaves a transported phi alone) and the transported phi on return.
 PetscErrorCode transport_dilatancy(SteadyCtx& c, double K, DilatancyTransport& out) {
   PetscFunctionBeginUser;
   const PetscInt nx = c.cfg.nx, ny = c.cfg.ny;
@@ -396,11 +398,12 @@ PetscErrorCode transport_dilatancy(SteadyCtx& c, double K, DilatancyTransport& o
   double* const gd = vf + nv;
   double* const lag = gd + nc;
   double* const eq = lag + nc;
-  Arr a, p, e, phi;
+  Arr a, p, e, phi, phi_eq;
   PetscCall(DMStagVecGetArrayRead(c.dmV, c.Ul, &a));
   PetscCall(DMStagVecGetArrayRead(c.dmP, c.Pl, &p));
   PetscCall(DMStagVecGetArrayRead(c.dmC, c.Cl, &e));
   PetscCall(DMStagVecGetArrayRead(c.dmP, c.Phil, &phi));
+  PetscCall(DMStagVecGetArrayRead(c.dmP, c.PhiEql, &phi_eq));
   for (PetscInt j = c.ys; j < c.ys + c.ym + c.ey; ++j)
     for (PetscInt i = c.xs; i < c.xs + c.xm + c.ex; ++i) {
       const std::size_t si = static_cast<std::size_t>(i), sj = static_cast<std::size_t>(j);
@@ -410,9 +413,10 @@ PetscErrorCode transport_dilatancy(SteadyCtx& c, double K, DilatancyTransport& o
         const std::size_t q = sj * snx + si;
         gd[q] = cell_shear_rate(c, a, p, e, i, j);
         lag[q] = phi[j][i][c.sP];
-        eq[q] = critical_packing(c, gd[q], p[j][i][c.sP]);
+        eq[q] = phi_eq[j][i][c.sP];
       }
     }
+  PetscCall(DMStagVecRestoreArrayRead(c.dmP, c.PhiEql, &phi_eq));
   PetscCall(DMStagVecRestoreArrayRead(c.dmP, c.Phil, &phi));
   PetscCall(DMStagVecRestoreArrayRead(c.dmC, c.Cl, &e));
   PetscCall(DMStagVecRestoreArrayRead(c.dmP, c.Pl, &p));

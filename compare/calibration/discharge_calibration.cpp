@@ -404,24 +404,23 @@ void Calibration::build_errors(const std::vector<PointSolution>& start) {
 
 double Calibration::k_of(const ResidualSlot& s, const std::vector<PointSolution>& sol, double* err) const {
   const bool base = s.target == "K_base";
-  std::vector<double> z, sig, e;
+  std::vector<double> z, sig;
   double gamma = 0;
   for (std::size_t i : s.group) {
     const auto& v = sol[i].value;
     const double H = points_[i].c.silo.fill_height;
     z.push_back(base ? H : H - v.at("y_t_axis"));
-    const std::string key = base ? "sigma_yy_base_mean" : "sigma_yy_at_y_t_axis";
-    sig.push_back(v.at(key));
-    const double ce = cont_error_.empty() ? kNaN : cont_error_[i].at(key).value;
-    e.push_back(ce);
+    sig.push_back(v.at(base ? "sigma_yy_base_mean" : "sigma_yy_at_y_t_axis"));
     gamma += v.at("bulk_density") / static_cast<double>(s.group.size());
   }
-  bool weighted = true;
-  for (double x : e) weighted = weighted && std::isfinite(x) && x > 0;
   const auto& c0 = points_[s.point].c;
+  // Unweighted, as the verdict fits the continuum's stresses (compare/sweep/sweep_fits.cpp
+  // janssen_side): a continuum has no standard errors, and its grid errors |q(h) - q(2h)| are a
+  // bias of one sign that varies smoothly with H, not independent noise to weight a fit by (as
+  // weights they let the smallest one, often the shallowest point's, decide K_t). K's error is
+  // the fit's, from the scatter of the stresses about Janssen's curve.
   try {
-    const JanssenFit f =
-        fit_janssen(z, sig, gamma, c0.silo.width, c0.contact.wall_friction, weighted ? std::span<const double>(e) : std::span<const double>());
+    const JanssenFit f = fit_janssen(z, sig, gamma, c0.silo.width, c0.contact.wall_friction, {});
     if (err) *err = f.K.error;
     return f.status.converged ? f.K.value : kNaN;
   } catch (const std::exception&) {
