@@ -210,6 +210,12 @@ std::vector<fs::path> discharge_point_dirs(const fs::path& dir) {
   return {dir};
 }
 
+// The last component of a directory path, with or without a trailing slash ("out/sweep/": sweep).
+std::string directory_name(const fs::path& dir) {
+  const fs::path p = fs::absolute(dir).lexically_normal();
+  return p.has_filename() ? p.filename().string() : p.parent_path().filename().string();
+}
+
 }  // namespace
 
 int cmd_calibrate_discharge(const DischargeArgs& a, const Session& s) {
@@ -228,7 +234,24 @@ int cmd_calibrate_discharge(const DischargeArgs& a, const Session& s) {
 DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s,
                                         const std::function<void()>& before_solving) {
   const fs::path dir = a.dir;
-  const auto points = silo::load_discharge_points(discharge_point_dirs(dir));
+  // DIR's points, then those of each --with directory; in a joint calibration every point is
+  // named SOURCE/POINT (two sweeps both have an H250_D14).
+  std::vector<silo::DischargePoint> points;
+  std::string joint_suffix;
+  for (std::size_t k = 0; k <= a.with.size(); ++k) {
+    const fs::path src = k == 0 ? dir : fs::path(a.with[k - 1]);
+    const std::string source = directory_name(src);
+    for (const auto& q : points)
+      if (q.source == source)
+        throw silo::CaseError("command line", "--with", "'" + src.string() + "' is named like another directory of the fit ('" + source + "')");
+    auto pts = silo::load_discharge_points(discharge_point_dirs(src));
+    for (auto& p : pts) {
+      p.source = source;
+      if (!a.with.empty()) p.name = source + "/" + p.name;
+      points.push_back(std::move(p));
+    }
+    if (k > 0) joint_suffix += "+" + source;
+  }
   silo::DischargeCalibrationOptions o;
   o.model = a.model.empty() ? points.front().c.rheology.model : a.model;
   {
@@ -240,7 +263,7 @@ DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s
   o.search_cell_size = a.search_cell_size;
   o.max_iterations = a.max_iterations;
   o.jacobian = a.jacobian;
-  const fs::path out = dir / "calibration" / o.model;
+  const fs::path out = dir / "calibration" / (o.model + joint_suffix);
   o.cache_dir = out / "solves";
   o.write_cache = true;  // each rank writes the solves it makes (different points, different files)
   if (s.rank == 0) o.progress = [](const std::string& line) { std::cerr << line << "\n"; };
@@ -328,11 +351,18 @@ DischargeOutcome calibrate_discharge_in(const DischargeArgs& a, const Session& s
     nlohmann::json dj = silo::discharge_calibration_json(r, o, points);
     // Beside the model's cell calibration, when there is one (issue 10 item 2).
     dj["cell_consistency"] = silo::cell_consistency_of(out, dj);
+    if (!a.with.empty()) {
+      dj["with"] = nlohmann::json::array();
+      for (const auto& w : a.with) dj["with"].push_back(fs::path(w).string());
+    }
     silo::write_file_atomically(out / "discharge.json", dj.dump(1) + "\n");
     if (!r.value.empty()) silo::write_file_atomically(out / "rheology.toml", silo::discharge_rheology_toml(r, o, points));
-    // The verdict over every model run of DIR, this calibration included.
+    // The verdict over every model run of DIR, this calibration included: DIR's points only (the
+    // --with directories' points are in discharge.json's residuals; their own verdicts do not
+    // see a calibration stored in DIR).
     std::vector<fs::path> dirs;
-    for (const auto& p : points) dirs.push_back(p.dir);
+    for (const auto& p : points)
+      if (p.source == points.front().source) dirs.push_back(p.dir);
     const auto v = silo::write_verdict(dir, dirs, silo::continuum::verdict_run_curves);
     std::cout << "verdict (" << (dir / "compare" / "summary.json").string() << "), ranked by chi2 per term:";
     for (const auto& label : v["ranking"]) std::cout << "\n  " << label.get<std::string>();

@@ -55,6 +55,9 @@ struct DischargeArgs {
   double search_cell_size = 0;             // 0: each point's continuum.cell_size
   int max_iterations = 20;
   std::string jacobian = "broyden";        // "broyden" or "fd"
+  // Further result or sweep directories whose points join DIR's in one fit (a joint calibration:
+  // written to DIR/calibration/MODEL+NAME.../, K fitted per directory and orifice).
+  std::vector<std::string> with;
 };
 
 // Locks DIR for this process (silo::OutputLock) before anything is written there. Rank 0 takes

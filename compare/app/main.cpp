@@ -359,6 +359,10 @@ int main(int argc, char** argv) {
                             "discharge: cell size of the search's solves [d] (default: each point's); the result is "
                             "solved again on the point's grid")
       ->check(CLI::PositiveNumber);
+  calibrate_cmd->add_option("--with", discharge.with,
+                            "discharge: further result or sweep directories whose points join DIR's in one fit "
+                            "(written to DIR/calibration/MODEL+NAME/, NAME each directory's name; K per directory "
+                            "and orifice)");
   calibrate_cmd->add_option("--max-iterations", discharge.max_iterations, "discharge: most trust-region iterations")
       ->capture_default_str()->check(CLI::Range(1, 1000));
   calibrate_cmd->add_option("--jacobian", discharge.jacobian,

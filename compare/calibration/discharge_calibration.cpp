@@ -140,6 +140,8 @@ class Calibration {
   void build_errors(const std::vector<PointSolution>& start);
   std::vector<double> residuals(const std::vector<PointSolution>& sol, std::vector<ResidualEntry>* entries) const;
   double k_of(const ResidualSlot& s, const std::vector<PointSolution>& sol, double* err) const;
+  // "D = 14", or "janssen_reduced D = 14" in a joint calibration (points from several sources).
+  std::string k_group_label(const ResidualSlot& s) const;
   std::vector<double> p_of(const gsl_vector* x) const;
   Eigen::MatrixXd jacobian_p(const std::vector<double>& p, const std::vector<double>& f0);
   // The Jacobian at p (residuals f there): the last one when taken at p, else Broyden's update of
@@ -310,11 +312,12 @@ std::vector<std::vector<PointSolution>> Calibration::solve_sets(const std::vecto
 void Calibration::build_slots(const std::vector<PointSolution>& start) {
   for (const std::string& t : o_.targets) {
     if (t == "K") {
-      // One K_base and one K_t per orifice with >= kMinFitPoints fill heights.
-      std::map<double, std::vector<std::size_t>> by_orifice;
-      for (std::size_t i = 0; i < points_.size(); ++i) by_orifice[points_[i].c.silo.orifice].push_back(i);
+      // One K_base and one K_t per source and orifice with >= kMinFitPoints fill heights.
+      std::map<std::pair<std::string, double>, std::vector<std::size_t>> by_orifice;
+      for (std::size_t i = 0; i < points_.size(); ++i)
+        by_orifice[{points_[i].source, points_[i].c.silo.orifice}].push_back(i);
       bool any = false;
-      for (const auto& [D, idx] : by_orifice) {
+      for (const auto& [group, idx] : by_orifice) {
         std::set<double> heights;
         for (std::size_t i : idx) heights.insert(points_[i].c.silo.fill_height);
         if (heights.size() < 3) continue;
@@ -398,8 +401,14 @@ void Calibration::build_errors(const std::vector<PointSolution>& start) {
     if (s.target == "K_base" || s.target == "K_t") {
       double err = kNaN;
       k_of(s, start, &err);
-      k_error_[s.target + "@" + format_number(points_[s.point].c.silo.orifice)] = {err, "Janssen fit error"};
+      k_error_[s.target + "@" + k_group_label(s)] = {err, "Janssen fit error"};
     }
+}
+
+std::string Calibration::k_group_label(const ResidualSlot& s) const {
+  const auto& pt = points_[s.point];
+  const bool joint = std::any_of(points_.begin(), points_.end(), [&](const DischargePoint& q) { return q.source != pt.source; });
+  return (joint ? pt.source + " " : std::string()) + "D = " + short_number(pt.c.silo.orifice);
 }
 
 double Calibration::k_of(const ResidualSlot& s, const std::vector<PointSolution>& sol, double* err) const {
@@ -436,9 +445,9 @@ std::vector<double> Calibration::residuals(const std::vector<PointSolution>& sol
     e.dem = s.dem;
     e.dem_error = s.dem_error;
     if (s.target == "K_base" || s.target == "K_t") {
-      e.point = "D = " + short_number(points_[s.point].c.silo.orifice);
+      e.point = k_group_label(s);
       e.continuum = k_of(s, sol, nullptr);
-      const auto& ke = k_error_.at(s.target + "@" + format_number(points_[s.point].c.silo.orifice));
+      const auto& ke = k_error_.at(s.target + "@" + k_group_label(s));
       e.continuum_error = ke.value;
       e.continuum_error_source = ke.source;
     } else {
@@ -911,12 +920,29 @@ std::optional<std::pair<double, double>> default_bounds(const std::string& key) 
   return std::nullopt;
 }
 
+namespace {
+
+// Whether a grid of cell size h has faces at 0, a (a / h a whole number of cells, to round-off).
+bool on_faces(double a, double h) {
+  const double n = a / h, r = std::round(n);
+  return r >= 1 && std::abs(n - r) <= 1e-9 * std::max(1.0, r);
+}
+
+}  // namespace
+
+bool search_grid_fits(const Case& c, double cell_size) {
+  return on_faces(c.silo.width, cell_size) && on_faces(c.silo.fill_height, cell_size) &&
+         (c.silo.orifice <= 0 || on_faces(0.5 * c.silo.orifice, cell_size));
+}
+
 Case calibration_case(const DischargePoint& point, const std::string& model, const std::vector<FreeParameter>& free,
                       const std::vector<double>& p, double cell_size, const std::map<std::string, double>& fixed) {
   std::vector<std::string> overrides = {"rheology.model=\"" + model + "\""};
   for (const auto& [k, v] : fixed) overrides.push_back(k + "=" + format_number(v));
   for (std::size_t j = 0; j < free.size(); ++j) overrides.push_back(free[j].key + "=" + format_number(p[j]));
-  if (cell_size > 0) overrides.push_back("continuum.cell_size=" + format_number(cell_size));
+  // A search grid that cannot place the point's orifice (D = 9 at h = 1) leaves the point on its own.
+  if (cell_size > 0 && search_grid_fits(point.c, cell_size))
+    overrides.push_back("continuum.cell_size=" + format_number(cell_size));
   return parse_case(case_to_toml(point.c), point.name, overrides);
 }
 

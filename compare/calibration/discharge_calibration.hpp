@@ -54,8 +54,11 @@ std::string target_summary_key(const std::string& target);
 
 // One point: a result directory with case.toml and dem/summary.json.
 struct DischargePoint {
-  std::string name;  // the directory's name (a sweep's point: H250_D14)
+  std::string name;  // the directory's name (a sweep's point: H250_D14); SOURCE/NAME in a joint calibration
   std::filesystem::path dir;
+  // The result or sweep directory the point came from (K is fitted over the fill heights of one
+  // orifice of one source: two sweeps' points are not one Janssen series).
+  std::string source;
   Case c;              // DIR/case.toml
   nlohmann::json dem;  // DIR/dem/summary.json
 };
@@ -172,8 +175,13 @@ DischargeCalibrationResult calibrate_discharge(const std::vector<DischargePoint>
                                                const DischargeCalibrationOptions& options,
                                                const BatchSolver& solve);
 
+// Whether a grid of this cell size has faces on the silo's walls, top and orifice edges (W, H and
+// D / 2 whole numbers of cells): the search grid is used for a point only where it does.
+bool search_grid_fits(const Case& c, double cell_size);
+
 // The case of `point` as a solve uses it: the model, the parameters p of `free`, and the cell
-// size (0 = the point's); throws CaseError when the values are outside the model's domain.
+// size (0, or one that does not fit the point's silo (search_grid_fits): the point's own); throws
+// CaseError when the values are outside the model's domain.
 Case calibration_case(const DischargePoint& point, const std::string& model, const std::vector<FreeParameter>& free,
                       const std::vector<double>& p, double cell_size, const std::map<std::string, double>& fixed = {});
 

@@ -137,7 +137,10 @@ std::vector<VerdictRun> find_verdict_runs(const fs::path& dir, const std::vector
         VerdictRun r;
         r.kind = "discharge";
         r.model = model;
-        r.label = model + " (discharge-calibrated" + (j.value("status", "ok") == "ok" ? "" : ", " + j.value("status", "")) + ")";
+        std::string with;
+        for (const auto& w : j.value("with", nlohmann::json::array()))
+          with += (with.empty() ? " jointly with " : ", ") + w.get<std::string>();
+        r.label = model + " (discharge-calibrated" + with + (j.value("status", "ok") == "ok" ? "" : ", " + j.value("status", "")) + ")";
         r.parameters = params;
         r.fixed = fixed;
         r.source = f.string() + " final";

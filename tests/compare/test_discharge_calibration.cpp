@@ -13,11 +13,14 @@
 #include <iostream>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <stdexcept>
+#include <tuple>
 
 #include "compare/calibration/calibration_consistency.hpp"
 #include "compare/calibration/discharge_calibration.hpp"
 #include "compare/case/case_file.hpp"
+#include "compare/fits/fits.hpp"
 
 namespace fs = std::filesystem;
 using namespace silo;
@@ -195,6 +198,73 @@ TEST(DischargeCalibration, AParameterDrivenToItsBoundIsReported) {
   EXPECT_EQ(r.status, "at_bound") << r.message;
   EXPECT_NE(r.message.find("rheology.mu_2"), std::string::npos);
   EXPECT_NEAR(r.value[0], 1.0, 1e-3 * 1.0);
+}
+
+TEST(DischargeCalibration, ASearchGridThatCannotPlaceTheOrificeLeavesThePointOnItsOwnGrid) {
+  // D = 9: the orifice edges at +-4.5 lie inside cells of h = 1; D = 10 is placed.
+  const auto pts = points({9, 10});
+  EXPECT_FALSE(search_grid_fits(pts[0].c, 1.0));
+  EXPECT_TRUE(search_grid_fits(pts[1].c, 1.0));
+  EXPECT_TRUE(search_grid_fits(pts[0].c, 0.5));
+  EXPECT_FALSE(search_grid_fits(pts[1].c, 3.0));  // 40 / 3 is no whole number of cells
+  const std::vector<FreeParameter> free = {{"rheology.mu_2", 0.61, 2.0, 0.7}};
+  EXPECT_DOUBLE_EQ(calibration_case(pts[0], "mu_of_I", free, {0.7}, 1.0).continuum.cell_size, pts[0].c.continuum.cell_size);
+  EXPECT_DOUBLE_EQ(calibration_case(pts[1], "mu_of_I", free, {0.7}, 1.0).continuum.cell_size, 1.0);
+}
+
+TEST(DischargeCalibration, KIsFittedPerSourceAndOrificeInAJointCalibration) {
+  // Two "sweeps" at D = 14 whose DEM stresses follow Janssen's law with K = 0.3 (source a) and
+  // 0.6 (source b); the stand-in continuum's follow it with K = mu_2. One K_base and one K_t per
+  // source: four residuals, each with its own source's DEM K; pooled into one series they would
+  // be two.
+  constexpr double W = 40, mu_w = 0.4, gamma = 0.84, y_t = 10;
+  std::vector<DischargePoint> pts;
+  for (const auto& [source, K, heights] : {std::tuple{"a", 0.3, std::vector<double>{50, 100, 150}},
+                                          std::tuple{"b", 0.6, std::vector<double>{100, 200, 300}}})
+    for (double H : heights) {
+      DischargePoint p;
+      p.source = source;
+      p.name = std::string(source) + "/H" + std::to_string(static_cast<int>(H));
+      p.dir = p.name;
+      p.c = parse_case("[silo]\nwidth = 40.0\norifice = 14.0\nfill_height = " + std::to_string(H) + "\n", p.name);
+      const double base = janssen_stress(H, K, gamma, W, mu_w), at_t = janssen_stress(H - y_t, K, gamma, W, mu_w);
+      p.dem = {{"sigma_yy_base_mean", base},         {"sigma_yy_base_mean_stderr", 0.01 * base},
+               {"sigma_yy_at_y_t_axis", at_t},       {"sigma_yy_at_y_t_axis_stderr", 0.01 * at_t},
+               {"y_t_axis", y_t},                    {"phi_bulk", gamma}};
+      pts.push_back(p);
+    }
+  const BatchSolver janssen = [&](const std::vector<SolveRequest>& reqs, const SolvedHook& solved) {
+    std::vector<PointSolution> out;
+    for (const auto& q : reqs) {
+      PointSolution s;
+      s.converged = true;
+      for (const auto& k : point_solution_keys()) s.value[k] = s.grid_error[k] = std::nan("");
+      const double H = q.c.silo.fill_height, K = q.c.rheology.mu_2;
+      s.value["sigma_yy_base_mean"] = janssen_stress(H, K, gamma, W, mu_w);
+      s.value["sigma_yy_at_y_t_axis"] = janssen_stress(H - y_t, K, gamma, W, mu_w);
+      s.value["y_t_axis"] = y_t;
+      s.value["bulk_density"] = gamma;
+      s.value["mass_flow_rate"] = 1.0;
+      if (solved) solved(out.size(), s);
+      out.push_back(s);
+    }
+    return out;
+  };
+  DischargeCalibrationOptions o;
+  o.model = "mu_of_I";
+  o.targets = {"K"};
+  o.free = {{"rheology.mu_2", 0.1, 2.0, 0.45}};
+  const auto r = calibrate_discharge(pts, o, janssen);
+  ASSERT_EQ(r.n_residuals, 4u) << r.message;
+  std::map<std::string, double> dem_K;
+  for (const auto& e : r.final_grid.residuals) dem_K[e.target + " " + e.point] = e.dem;
+  ASSERT_EQ(dem_K.size(), 4u);
+  // The DEM's K of each source from its own three heights (1 % errors, exact data: to round-off
+  // of the fit's convergence, 1e-6 relative).
+  EXPECT_NEAR(dem_K.at("K_base a D = 14"), 0.3, 1e-6);
+  EXPECT_NEAR(dem_K.at("K_t a D = 14"), 0.3, 1e-6);
+  EXPECT_NEAR(dem_K.at("K_base b D = 14"), 0.6, 1e-6);
+  EXPECT_NEAR(dem_K.at("K_t b D = 14"), 0.6, 1e-6);
 }
 
 TEST(DischargeCalibration, ARerunSolvesNothingAndAnInterruptedOneResumes) {

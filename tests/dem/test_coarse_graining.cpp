@@ -128,12 +128,24 @@ TEST(StaticColumn, BaseStressProfileIntegratesToTheBaseForce) {
   // so the mean base force over the N recorded steps is
   //   weight - <side friction> + (P_N - P_0) / (N dt) + (F_N - F_0) / (2 N).
   // The two momentum terms are what is left of the grains' vibrations (asserted small below); the
-  // equality itself holds to round-off (1e-9 of the weight over 2000 steps).
-  const Case c = column_case(0);
-  SiloSystem s = settled_column(c);
+  // equality itself holds to round-off (1e-9 of the weight over 10000 steps).
+  // How small: with a kinetic energy K below e M g d (M the total mass), |P| <= sqrt(2 M K) <=
+  // M sqrt(2 e g d) (Cauchy-Schwarz), so over the window T = N dt the momentum rate is at most
+  // 2 M sqrt(2 e) / T in units of the weight: 8.9e-3 at e = 1e-5 and T = 1 (N = 10000), below the
+  // 1e-2 asserted. At the runs' settle_energy of 1e-3 and T = 0.2 the bound is 0.45, and the
+  // vibrations left depend on the trajectory (0.6 % of the weight in the release build, 2.2 % in
+  // the ASan one, which does not settle to 5e-7 in 100 sqrt(d/g)).
+  Case c = column_case(0);
+  c.dem.settle_energy = 1e-5;
+  c.dem.settle_time = 100;
+  SiloSystem s(c, loose_fill(c, 4), 4);
+  bool settled = false;
+  settle(s, c, settled, nullptr, "column");
+  ASSERT_TRUE(settled) << "not settled to " << c.dem.settle_energy << " m g d per grain in " << c.dem.settle_time;
   const auto& p = s.particles();
   double weight = 0;
   for (double m : p.mass) weight += m;
+  const double energy_bound = c.dem.settle_energy * weight;  // e M g d (g = d = 1)
   auto momentum = [&] {
     double sum = 0;
     for (std::size_t i = 0; i < p.size(); ++i) sum += p.mass[i] * p.vy[i];
@@ -146,7 +158,7 @@ TEST(StaticColumn, BaseStressProfileIntegratesToTheBaseForce) {
   const double p0 = momentum(), f0 = net_force();
   CoarseSums sums(coarse_graining_grid(c));
   double side = 0;
-  const int steps = 2000;
+  const int steps = 10000;
   for (int k = 0; k < steps; ++k) {
     s.advance_and_record(s.dt());  // one step, its contacts recorded
     accumulate_snapshot(s, sums);
@@ -158,7 +170,10 @@ TEST(StaticColumn, BaseStressProfileIntegratesToTheBaseForce) {
   double integral = 0;
   for (double v : profile) integral += v * sums.grid.dx;
   EXPECT_NEAR(integral, weight - side + momentum_rate + end_correction, 1e-9 * weight);
-  // The base carries nearly all of the weight: wall friction and vibrations are small here.
+  // The base carries nearly all of the weight: wall friction and vibrations are small here. The
+  // bound above needs the kinetic energy still below e M g d at the window's end (a closed,
+  // damped column at rest only loses energy).
+  EXPECT_LT(s.kinetic_energy(), energy_bound);
   EXPECT_LT(std::fabs(momentum_rate) + std::fabs(end_correction), 1e-2 * weight);
   EXPECT_NEAR(integral / weight, 1.0, 0.05);
 }
