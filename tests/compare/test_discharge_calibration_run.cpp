@@ -144,5 +144,15 @@ TEST(DischargeCalibrationRun, InvalidInputIsExit2NamingTheOption) {
   r = siloflow("calibrate '" + dir.string() + "' --target discharge --targets m_f,flow", dir / "c.log");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("flow"), std::string::npos) << r.output;
+  // A joint calibration's further directory: one that is not a result or sweep directory, and DIR
+  // itself again (its points would count twice), each named.
+  const fs::path missing = dir / "no_such_sweep";
+  r = siloflow("calibrate '" + dir.string() + "' --target discharge --with '" + missing.string() + "'", dir / "d.log");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find(missing.string()), std::string::npos) << r.output;
+  r = siloflow("calibrate '" + dir.string() + "' --target discharge --with '" + dir.string() + "/'", dir / "e.log");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--with"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir / "calibration" / "mu_of_I" / "discharge.json")) << "nothing written on invalid input";
+  EXPECT_FALSE(fs::exists(dir / "calibration" / "mu_of_I+invalid")) << "nothing written on invalid input";
 }
