@@ -11,6 +11,7 @@
 #include <petscsys.h>
 
 #include "compare/case/case_file.hpp"
+#include "compare/case/cell_grid.hpp"
 #include "compare/fields/derived_fields.hpp"
 #include "compare/fields/field_io.hpp"
 #include "compare/fields/outlet_profile.hpp"
@@ -30,13 +31,6 @@ namespace {
 constexpr double kDefaultBulkDensity = 0.84;  // the DEM's bulk packing fraction phi0
 constexpr double kSteadyWindow = 1.0;         // [sqrt(d/g)], window of the steadiness measure
 constexpr double kDivTolerance = 1e-6;        // max |div u| h / max |u| at convergence
-
-// n = a / h when that is an integer to 1e-9, else -1.
-long cells_along(double a, double h) {
-  const double n = a / h;
-  const double r = std::round(n);
-  return std::abs(n - r) <= 1e-9 * std::max(1.0, r) ? static_cast<long>(r) : -1;
-}
 
 double nan() { return std::numeric_limits<double>::quiet_NaN(); }
 
@@ -85,13 +79,7 @@ void validate(const Case& c) {
   const RheologySpec& r = c.rheology;
   const double h = s.cell_size;
   if (!(h > 0)) throw CaseError(f, "continuum.cell_size", "must be > 0");
-  if (cells_along(c.silo.width, h) < 2)
-    throw CaseError(f, "continuum.cell_size", "must divide silo.width into at least 2 cells");
-  if (cells_along(c.silo.fill_height, h) < 2)
-    throw CaseError(f, "continuum.cell_size", "must divide silo.fill_height into at least 2 cells");
-  if (c.silo.orifice > 0 && cells_along(0.5 * c.silo.orifice, h) < 1)
-    throw CaseError(f, "continuum.cell_size",
-                    "must divide silo.orifice / 2 (the orifice edges lie on cell faces)");
+  if (const std::string why = cell_grid_obstacle(c, h); !why.empty()) throw CaseError(f, "continuum.cell_size", why);
   if (c.silo.orifice >= c.silo.width) throw CaseError(f, "silo.orifice", "must be smaller than silo.width");
   (void)make_wall_law(c);  // throws CaseError naming the wall key
   if (s.bulk_density < 0 || s.bulk_density > 1)

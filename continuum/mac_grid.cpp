@@ -196,12 +196,14 @@ double point_viscosity(const MacGrid& c, double gd, double p, double g) {
 namespace {
 // The pressure a compressible model's I is taken at: max(p, p_min) with phi_floor.
 double packing_pressure(const MacGrid& c, double p) { return c.phi_floor ? std::max(p, c.cfg.rheology.p_min) : p; }
-}  // namespace
 
+// Phi(I) of a compressible model at cell shear rate gd and pressure p (at max(p, p_min) with
+// phi_floor, continuous across p = 0).
 double critical_packing(const MacGrid& c, double gd, double p) {
   const RheologyModel& m = *c.cfg.model;
   return m.packing_fraction(m.inertial_number(gd, packing_pressure(c, p)));
 }
+}  // namespace
 
 PetscErrorCode compute_coefficients(MacGrid& c) {
   PetscFunctionBeginUser;

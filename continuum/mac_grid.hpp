@@ -147,9 +147,6 @@ PetscErrorCode create_grid(MacGrid& c);
 PetscErrorCode destroy_grid(MacGrid& c);
 // Rest, with the hydrostatic pressure p = rho_b |g_y| (y_top - y).
 PetscErrorCode init_state(MacGrid& c);
-// Phi(I) of a compressible model at cell shear rate gd and pressure p (at max(p, p_min) with
-// phi_floor, continuous across p = 0).
-double critical_packing(const MacGrid& c, double gd, double p);
 // eta_c on cells and eta_v on vertices from the lagged Ul, Pl (and Gl for the nonlocal model);
 // a compressible model's Phi(I) (PhiEql) and bulk term, and phi = Phi(I) except a transported phi
 // (left as it is).

@@ -16,6 +16,7 @@
 #include <gsl/gsl_multifit_nlinear.h>
 
 #include "compare/case/case_file.hpp"
+#include "compare/case/cell_grid.hpp"
 #include "compare/fits/fits.hpp"
 #include "compare/io/atomic_file.hpp"
 #include "compare/io/json_file.hpp"
@@ -75,12 +76,21 @@ struct GslHandlerOff {
   ~GslHandlerOff() { gsl_set_error_handler(previous); }
 };
 
+struct ContinuumError {
+  double value = kNaN;
+  std::string source = "none";
+};
+
 // One residual's place: a per-point target, or K_base / K_t of an orifice group.
 struct ResidualSlot {
   std::string target;   // m_f, sigma_base, sigma_t, y_t, K_base, K_t
   std::size_t point = 0;            // per-point targets
   std::vector<std::size_t> group;   // K: the points of the orifice
   double dem = 0, dem_error = 0;
+  // K: "D = 14", or "janssen_reduced D = 14" in a joint calibration (points of several sources),
+  // and the continuum's Janssen fit error at the start (held fixed like the grid errors).
+  std::string label;
+  ContinuumError k_error;
 };
 
 // (J^T J)^-1, the covariance of weighted least squares; empty when J^T J is singular.
@@ -95,11 +105,6 @@ struct JacobianState {
   std::vector<double> p, f;
   Eigen::MatrixXd J;
   bool finite_difference = false;
-};
-
-struct ContinuumError {
-  double value = kNaN;
-  std::string source = "none";
 };
 
 class Calibration {
@@ -120,7 +125,6 @@ class Calibration {
   std::vector<ResidualSlot> slots_;
   // per point and summary key: the continuum's error used in the weights
   std::vector<std::map<std::string, ContinuumError>> cont_error_;
-  std::map<std::string, ContinuumError> k_error_;  // per K slot name "K_base@D"
   std::vector<double> current_f_;  // residuals at the current iterate
   std::optional<JacobianState> jac_;  // the last Jacobian handed to GSL
   std::vector<double> x0_, p0_;       // the start in GSL's coordinates and in p (p_of)
@@ -140,8 +144,6 @@ class Calibration {
   void build_errors(const std::vector<PointSolution>& start);
   std::vector<double> residuals(const std::vector<PointSolution>& sol, std::vector<ResidualEntry>* entries) const;
   double k_of(const ResidualSlot& s, const std::vector<PointSolution>& sol, double* err) const;
-  // "D = 14", or "janssen_reduced D = 14" in a joint calibration (points from several sources).
-  std::string k_group_label(const ResidualSlot& s) const;
   std::vector<double> p_of(const gsl_vector* x) const;
   Eigen::MatrixXd jacobian_p(const std::vector<double>& p, const std::vector<double>& f0);
   // The Jacobian at p (residuals f there): the last one when taken at p, else Broyden's update of
@@ -316,13 +318,16 @@ void Calibration::build_slots(const std::vector<PointSolution>& start) {
       std::map<std::pair<std::string, double>, std::vector<std::size_t>> by_orifice;
       for (std::size_t i = 0; i < points_.size(); ++i)
         by_orifice[{points_[i].source, points_[i].c.silo.orifice}].push_back(i);
+      const bool joint = std::any_of(points_.begin(), points_.end(),
+                                     [&](const DischargePoint& q) { return q.source != points_.front().source; });
       bool any = false;
       for (const auto& [group, idx] : by_orifice) {
         std::set<double> heights;
         for (std::size_t i : idx) heights.insert(points_[i].c.silo.fill_height);
         if (heights.size() < 3) continue;
         for (const char* name : {"K_base", "K_t"}) {
-          ResidualSlot s{name, idx.front(), idx, 0, 0};
+          ResidualSlot s{name, idx.front(), idx, 0, 0, {}, {}};
+          s.label = (joint ? group.first + " " : std::string()) + "D = " + short_number(group.second);
           // The DEM's K, fitted once with its standard errors (the same fit as the sweep's).
           std::vector<double> z, sig, err, phi;
           for (std::size_t i : idx) {
@@ -359,7 +364,7 @@ void Calibration::build_slots(const std::vector<PointSolution>& start) {
     for (std::size_t i = 0; i < points_.size(); ++i) {
       const double v = number(points_[i].dem, key), e = number(points_[i].dem, key + "_stderr");
       if (!std::isfinite(v) || !std::isfinite(start[i].value.at(key))) continue;
-      slots_.push_back(ResidualSlot{t, i, {}, v, std::isfinite(e) ? e : 0.0});
+      slots_.push_back(ResidualSlot{t, i, {}, v, std::isfinite(e) ? e : 0.0, {}, {}});
       any = true;
     }
     if (!any)
@@ -397,18 +402,12 @@ void Calibration::build_errors(const std::vector<PointSolution>& start) {
     }
   }
   // K: the continuum's own Janssen fit error at the start, held fixed like the others.
-  for (const auto& s : slots_)
+  for (auto& s : slots_)
     if (s.target == "K_base" || s.target == "K_t") {
       double err = kNaN;
       k_of(s, start, &err);
-      k_error_[s.target + "@" + k_group_label(s)] = {err, "Janssen fit error"};
+      s.k_error = {err, "Janssen fit error"};
     }
-}
-
-std::string Calibration::k_group_label(const ResidualSlot& s) const {
-  const auto& pt = points_[s.point];
-  const bool joint = std::any_of(points_.begin(), points_.end(), [&](const DischargePoint& q) { return q.source != pt.source; });
-  return (joint ? pt.source + " " : std::string()) + "D = " + short_number(pt.c.silo.orifice);
 }
 
 double Calibration::k_of(const ResidualSlot& s, const std::vector<PointSolution>& sol, double* err) const {
@@ -445,11 +444,10 @@ std::vector<double> Calibration::residuals(const std::vector<PointSolution>& sol
     e.dem = s.dem;
     e.dem_error = s.dem_error;
     if (s.target == "K_base" || s.target == "K_t") {
-      e.point = k_group_label(s);
+      e.point = s.label;
       e.continuum = k_of(s, sol, nullptr);
-      const auto& ke = k_error_.at(s.target + "@" + k_group_label(s));
-      e.continuum_error = ke.value;
-      e.continuum_error_source = ke.source;
+      e.continuum_error = s.k_error.value;
+      e.continuum_error_source = s.k_error.source;
     } else {
       const std::string key = target_summary_key(s.target);
       e.point = points_[s.point].name;
@@ -920,20 +918,7 @@ std::optional<std::pair<double, double>> default_bounds(const std::string& key) 
   return std::nullopt;
 }
 
-namespace {
-
-// Whether a grid of cell size h has faces at 0, a (a / h a whole number of cells, to round-off).
-bool on_faces(double a, double h) {
-  const double n = a / h, r = std::round(n);
-  return r >= 1 && std::abs(n - r) <= 1e-9 * std::max(1.0, r);
-}
-
-}  // namespace
-
-bool search_grid_fits(const Case& c, double cell_size) {
-  return on_faces(c.silo.width, cell_size) && on_faces(c.silo.fill_height, cell_size) &&
-         (c.silo.orifice <= 0 || on_faces(0.5 * c.silo.orifice, cell_size));
-}
+bool search_grid_fits(const Case& c, double cell_size) { return cell_grid_obstacle(c, cell_size).empty(); }
 
 Case calibration_case(const DischargePoint& point, const std::string& model, const std::vector<FreeParameter>& free,
                       const std::vector<double>& p, double cell_size, const std::map<std::string, double>& fixed) {

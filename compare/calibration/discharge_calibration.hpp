@@ -175,8 +175,8 @@ DischargeCalibrationResult calibrate_discharge(const std::vector<DischargePoint>
                                                const DischargeCalibrationOptions& options,
                                                const BatchSolver& solve);
 
-// Whether a grid of this cell size has faces on the silo's walls, top and orifice edges (W, H and
-// D / 2 whole numbers of cells): the search grid is used for a point only where it does.
+// Whether a grid of this cell size can carry the silo (the continuum's own rule,
+// compare/case/cell_grid.hpp): the search grid is used for a point only where it can.
 bool search_grid_fits(const Case& c, double cell_size);
 
 // The case of `point` as a solve uses it: the model, the parameters p of `free`, and the cell
